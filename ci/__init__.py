@@ -1,0 +1,1 @@
+"""Cross-renderer regression: metrics, gates, reports, the suite runner."""

@@ -1,0 +1,1 @@
+"""USD stage -> tracer scene. Knows USD; knows nothing of kernels or POV-Ray."""
