@@ -1,0 +1,104 @@
+"""The two-level BVH finds the same closest hit as testing every primitive."""
+
+import numpy as np
+import pytest
+
+from tracer import bvh
+from tracer.builder import SceneBuilder, look_at_camera, rotate, scale, translate
+from tracer.intersect import INF, hit_shape, hit_triangle, ray_shear
+from tracer.pack import MESH_OBJECT, pack
+from tracer.trace import closest_hit
+from tracer.vec import xform_dir, xform_point
+
+
+def _random_scene(seed):
+    rng = np.random.default_rng(seed)
+    b = SceneBuilder()
+    b.material("m")
+    for _ in range(25):
+        c = rng.uniform(-5, 5, 3)
+        kind = rng.integers(0, 4)
+        x = translate(c) @ rotate(rng.normal(size=3), rng.uniform(0, 360)) @ scale(rng.uniform(0.3, 1.5, 3))
+        if kind == 0:
+            b.sphere(radius=rng.uniform(0.1, 0.8), xform=x)
+        elif kind == 1:
+            b.box(rng.uniform(0.1, 0.8, 3), x)
+        elif kind == 2:
+            b.frustum(rng.uniform(0.1, 0.8), rng.uniform(0.0, 0.8), rng.uniform(0.1, 0.8), x)
+        else:
+            b.capsule(rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.5), x)
+    pts = rng.uniform(-1, 1, (40, 3))
+    tris = rng.integers(0, 40, (60, 3))
+    tris = tris[(tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])]
+    proto = b.prototype(pts, tris)
+    for _ in range(4):
+        b.instance(proto, translate(rng.uniform(-4, 4, 3)) @ rotate(rng.normal(size=3), rng.uniform(0, 360)))
+    return b.build(look_at_camera((0, 0, 10), (0, 0, 0))), rng
+
+
+def _brute(P, o, d):
+    best, best_obj = INF, -1
+    for obj in range(len(P.obj_kind)):
+        inv = P.obj_inv[obj]
+        lo = xform_point(inv, *o)        # the kernel's own arithmetic, so t agrees bit for bit
+        ld = xform_dir(inv, *d)
+        if P.obj_kind[obj] == MESH_OBJECT:
+            p = P.obj_ref[obj]
+            first = P.proto_tri_off[p]
+            last = P.proto_tri_off[p + 1] if p + 1 < len(P.proto_tri_off) else len(P.tri_v)
+            shear = ray_shear(*ld)
+            for tri in range(first, last):
+                t = hit_triangle(*lo, *shear, P.tri_v[tri], 0.0, best)[0]
+                if t < best:
+                    best, best_obj = t, obj
+        else:
+            t = hit_shape(P.obj_kind[obj], P.obj_params[obj], *lo, *ld, 0.0, best)[0]
+            if t < best:
+                best, best_obj = t, obj
+    return best, best_obj
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_bvh_closest_hit_equals_brute_force(seed):
+    scene, rng = _random_scene(seed)
+    P = pack(scene)
+    hits = 0
+    for _ in range(300):
+        o = rng.uniform(-8, 8, 3)
+        d = rng.uniform(-3, 3, 3) - o
+        d /= np.linalg.norm(d)
+        t, obj, _, _, _ = closest_hit(P, *o, *d, 0.0, INF)
+        tb, objb = _brute(P, o, d)
+        assert obj == objb
+        assert t == tb
+        hits += obj >= 0
+    assert hits > 75   # the test is about hits, not misses
+
+
+def test_build_invariants_on_degenerate_input():
+    # all centroids equal (100 identical boxes) and a flat set: no infinite recursion, every prim once
+    lo = np.zeros((100, 3))
+    hi = np.ones((100, 3))
+    tree = bvh.build(lo, hi)
+    assert sorted(tree.order) == list(range(100))
+    flat_lo = np.column_stack([np.arange(50.0), np.zeros(50), np.zeros(50)])
+    tree = bvh.build(flat_lo, flat_lo + [1.0, 1.0, 0.0])
+    assert sorted(tree.order) == list(range(50))
+    leaves = tree.node_n > 0
+    assert tree.node_n[leaves].sum() == 50
+    # every node contains its children
+    for i in np.flatnonzero(~leaves):
+        for c in (tree.node_a[i], tree.node_a[i] + 1):
+            assert np.all(tree.node_min[c] >= tree.node_min[i]) and np.all(tree.node_max[c] <= tree.node_max[i])
+
+
+def test_slab_accepts_rays_on_a_face_plane_and_zero_components():
+    node_min = np.array([[0.0, 0.0, 0.0]])
+    node_max = np.array([[1.0, 1.0, 1.0]])
+    inf = np.inf
+    # ray in the plane x = 0 (origin on the slab plane, d_x = 0 -> 0 * inf = NaN, ignored)
+    assert bvh.slab(node_min, node_max, 0, 0.0, 0.5, -1.0, inf, inf, 1.0, inf) == 1.0
+    # outside the slab with d_x = 0: miss
+    assert bvh.slab(node_min, node_max, 0, -0.1, 0.5, -1.0, inf, inf, 1.0, inf) == inf
+    # zero-thickness box (a flat triangle's bounds) is still hit
+    assert bvh.slab(np.zeros((1, 3)), np.array([[1.0, 1.0, 0.0]]), 0, 0.5, 0.5, -1.0, inf, inf, 1.0, inf) == 1.0

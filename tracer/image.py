@@ -1,0 +1,127 @@
+"""Images in and out through OpenImageIO, written atomically (temp file, then rename).
+
+EXR holds linear scene-referred Rec.709 (`oiio:ColorSpace` = lin_rec709_scene),
+half or float, with render metadata. PNG/JPEG/TIFF (8-bit) are display images:
+clipped to [0, 1] and sRGB-encoded by OIIO's colour conversion.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+LINEAR = "lin_rec709_scene"
+SRGB = "srgb_rec709_scene"
+DISPLAY_FORMATS = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".tga"}
+LINEAR_FORMATS = {".exr", ".hdr"}
+
+
+class ImageError(OSError):
+    """An image that cannot be written or read (the message names the file)."""
+
+
+def is_supported(path: str | os.PathLike) -> bool:
+    return Path(path).suffix.lower() in DISPLAY_FORMATS | LINEAR_FORMATS
+
+
+def _to_buffer(rgb: np.ndarray) -> oiio.ImageBuf:
+    rgb = np.ascontiguousarray(rgb, dtype=np.float32)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"expected an (H, W, 3) image, got shape {rgb.shape}")
+    h, w, _ = rgb.shape
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), rgb)
+    return buf
+
+
+def encode_display(rgb: np.ndarray) -> np.ndarray:
+    """Linear (H,W,3) -> sRGB-encoded float in [0,1], through OIIO's colour conversion."""
+    clipped = np.clip(np.nan_to_num(rgb, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+    out = oiio.ImageBufAlgo.colorconvert(_to_buffer(clipped), LINEAR, SRGB)
+    if out.has_error:
+        raise ImageError(f"colour conversion to sRGB failed: {out.geterror()}")
+    return out.get_pixels(oiio.FLOAT)
+
+
+def write_image(path: str | os.PathLike, rgb: np.ndarray, metadata: dict | None = None,
+                half: bool = True) -> Path:
+    """Write a linear image; the format follows the extension. Atomic: no partial file on failure."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in DISPLAY_FORMATS | LINEAR_FORMATS:
+        raise ImageError(f"{path}: unsupported image format {ext!r} (use .exr, .png, .jpg or .tif)")
+    if not path.parent.is_dir():
+        raise ImageError(f"{path}: output directory {path.parent} does not exist")
+    if ext in LINEAR_FORMATS:
+        buf = _to_buffer(rgb)
+        spec_format = oiio.HALF if (half and ext == ".exr") else oiio.FLOAT
+        colourspace = LINEAR
+    else:
+        buf = _to_buffer(encode_display(rgb))
+        spec_format = oiio.UINT8
+        colourspace = SRGB
+    buf.specmod().attribute("oiio:ColorSpace", colourspace)
+    for key, value in (metadata or {}).items():
+        buf.specmod().attribute(key, value)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=ext, dir=path.parent)
+    os.close(fd)
+    try:
+        buf.set_write_format(spec_format)
+        if not buf.write(tmp):
+            raise ImageError(f"{path}: {buf.geterror() or 'write failed'}")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+@functools.cache
+def _color_config() -> oiio.ColorConfig:
+    """OIIO's default colour configuration (built once; it parses OCIO data)."""
+    return oiio.ColorConfig()
+
+
+def _file_colorspace(spec: oiio.ImageSpec) -> str:
+    """The colour space of the file's pixels: its ``oiio:ColorSpace`` tag when the reader set one
+    (PNG/JPEG: sRGB, or linear for a PNG with gAMA 1.0); untagged float data is linear, integer sRGB."""
+    tagged = spec.get_string_attribute("oiio:ColorSpace")
+    if tagged:
+        return tagged
+    is_float = spec.format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
+    return LINEAR if is_float else SRGB
+
+
+def read_image(path: str | os.PathLike) -> np.ndarray:
+    """Read an image file as linear Rec.709 float32 (H, W, 3), decoding display encodings.
+
+    Only the first subimage and the colour channels are used: alpha is dropped, a
+    one- or two-channel (Y, YA) image is replicated to RGB. Raises ImageError naming
+    the file when it is missing, cannot be decoded, or its colour space cannot be converted.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ImageError(f"{path}: no such image file")
+    buf = oiio.ImageBuf(str(path))
+    # read as float so the colour conversion does not quantise to the file's 8 bits
+    if not buf.read(subimage=0, miplevel=0, force=True, convert=oiio.FLOAT) or buf.has_error:
+        raise ImageError(f"{path}: cannot read image: {buf.geterror() or 'unknown error'}")
+    source = _file_colorspace(buf.nativespec())
+    if not _color_config().equivalent(source, LINEAR):
+        converted = oiio.ImageBufAlgo.colorconvert(buf, source, LINEAR)
+        if converted.has_error:
+            raise ImageError(f"{path}: cannot convert colour space {source!r} to {LINEAR}: "
+                             f"{converted.geterror()}")
+        buf = converted
+    pixels = buf.get_pixels(oiio.FLOAT)
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, np.newaxis]
+    if pixels.shape[2] < 3:
+        pixels = np.repeat(pixels[:, :, :1], 3, axis=2)
+    return np.ascontiguousarray(pixels[:, :, :3], dtype=np.float32)

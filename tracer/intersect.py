@@ -1,0 +1,311 @@
+"""Ray-primitive intersection in object space, and the surface at a hit.
+
+Rays arrive in the primitive's object space with an *unnormalised* direction
+(the world direction times the inverse transform), so the parameter t means the
+same in both spaces and hits of different objects compare directly.
+
+Methods (reference/numerics.md): Haines' perpendicular-distance discriminant and
+q-form roots for spheres; the same stable forms for the cylinder side; the
+Woop-Benthin-Wald watertight test for triangles; inclusive slab tests for boxes.
+Hit points are reprojected onto the surface (not o + t*d) so the error bound the
+spawned-ray offset assumes holds. Every routine returns `INF` for a miss and
+never divides by zero or takes the root of a negative number.
+
+Each `hit_*` returns (t, part): part tells `surface` which face, cap or side was hit.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
+from tracer.vec import JIT
+
+INF = np.inf
+
+
+@njit(inline="always", **JIT)
+def sphere_roots(ox, oy, oz, dx, dy, dz, r):
+    """Both roots (t0 <= t1) of |o + t d| = r, or (INF, INF): Haines et al., RTG ch. 7."""
+    a = dx * dx + dy * dy + dz * dz
+    b = ox * dx + oy * dy + oz * dz            # half of the usual b
+    s = b / a
+    lx, ly, lz = ox - s * dx, oy - s * dy, oz - s * dz
+    ll = math.sqrt(lx * lx + ly * ly + lz * lz)
+    disc = a * (r - ll) * (r + ll)              # = b^2 - a c without cancellation
+    if not disc >= 0.0:
+        return INF, INF
+    sq = math.sqrt(disc)
+    q = -(b + math.copysign(sq, b))
+    fo = math.sqrt(ox * ox + oy * oy + oz * oz)
+    c = (fo - r) * (fo + r)
+    if q == 0.0:
+        t = -b / a
+        return t, t
+    t0 = q / a
+    t1 = c / q
+    if t0 > t1:
+        t0, t1 = t1, t0
+    return t0, t1
+
+
+@njit(**JIT)
+def hit_sphere(ox, oy, oz, dx, dy, dz, r, tmin, tmax):
+    t0, t1 = sphere_roots(ox, oy, oz, dx, dy, dz, r)
+    if t0 > tmin and t0 < tmax:
+        return t0, 0
+    if t1 > tmin and t1 < tmax:
+        return t1, 0
+    return INF, -1
+
+
+@njit(**JIT)
+def hit_box(ox, oy, oz, dx, dy, dz, hx, hy, hz, tmin, tmax):
+    """Slab test against [-h, h]^3; part = axis of the near face (0..2) or 3 + axis of the far face."""
+    o = (ox, oy, oz)
+    d = (dx, dy, dz)
+    h = (hx, hy, hz)
+    t_near = -INF
+    t_far = INF
+    a_near = -1
+    a_far = -1
+    for i in range(3):
+        if d[i] == 0.0:
+            if o[i] < -h[i] or o[i] > h[i]:
+                return INF, -1
+            continue
+        inv = 1.0 / d[i]
+        t1 = (-h[i] - o[i]) * inv
+        t2 = (h[i] - o[i]) * inv
+        if t1 > t2:
+            t1, t2 = t2, t1
+        if t1 > t_near:
+            t_near = t1
+            a_near = i
+        if t2 < t_far:
+            t_far = t2
+            a_far = i
+    if t_near > t_far or a_near < 0:
+        return INF, -1
+    if t_near > tmin and t_near < tmax:
+        return t_near, a_near
+    if t_far > tmin and t_far < tmax:
+        return t_far, 3 + a_far
+    return INF, -1
+
+
+@njit(inline="always", **JIT)
+def _closer(t, part, tc, pc, tmin, tmax):
+    if tc > tmin and tc < tmax and tc < t:
+        return tc, pc
+    return t, part
+
+
+@njit(**JIT)
+def hit_frustum(ox, oy, oz, dx, dy, dz, rb, rt, h, tmin, tmax):
+    """Closed cone frustum about +Z: radius rb at z=-h, rt at z=+h. part 0 side, 1 bottom cap, 2 top cap."""
+    k = (rt - rb) / (2.0 * h)
+    m = 0.5 * (rt + rb)
+    best = INF
+    part = -1
+    # side: x^2 + y^2 = (k z + m)^2, as A t^2 + 2 B t + C = 0
+    ro = k * oz + m
+    A = dx * dx + dy * dy - k * k * dz * dz
+    B = ox * dx + oy * dy - k * dz * ro
+    if k == 0.0:
+        rho = math.sqrt(ox * ox + oy * oy)
+        C = (rho - m) * (rho + m)
+    else:
+        C = ox * ox + oy * oy - ro * ro
+    t0 = INF
+    t1 = INF
+    if A != 0.0:
+        if k == 0.0:
+            s = B / A
+            lx, ly = ox - s * dx, oy - s * dy
+            ll = math.sqrt(lx * lx + ly * ly)
+            disc = A * (m - ll) * (m + ll)
+        else:
+            disc = B * B - A * C
+        if disc >= 0.0:
+            q = -(B + math.copysign(math.sqrt(disc), B))
+            if q != 0.0:
+                t0 = q / A
+                t1 = C / q
+            else:
+                t0 = -B / A
+                t1 = t0
+    elif B != 0.0:
+        t0 = -C / (2.0 * B)
+    for tc in (t0, t1):
+        if tc > tmin and tc < tmax and tc < best:
+            z = oz + tc * dz
+            if z >= -h and z <= h and k * z + m >= 0.0:
+                best = tc
+                part = 0
+    # caps
+    if dz != 0.0:
+        for cap in range(2):
+            zc = -h if cap == 0 else h
+            rc = rb if cap == 0 else rt
+            if rc > 0.0:
+                tc = (zc - oz) / dz
+                if tc > tmin and tc < tmax and tc < best:
+                    x = ox + tc * dx
+                    y = oy + tc * dy
+                    if x * x + y * y <= rc * rc:
+                        best = tc
+                        part = 1 + cap
+    return best, part
+
+
+@njit(**JIT)
+def hit_capsule(ox, oy, oz, dx, dy, dz, r, h, tmin, tmax):
+    """Cylinder |z| <= h of radius r with hemispherical caps. part 0 side, 1 bottom cap, 2 top cap."""
+    best = INF
+    part = -1
+    A = dx * dx + dy * dy
+    if A > 0.0:
+        B = ox * dx + oy * dy
+        s = B / A
+        lx, ly = ox - s * dx, oy - s * dy
+        ll = math.sqrt(lx * lx + ly * ly)
+        disc = A * (r - ll) * (r + ll)
+        if disc >= 0.0:
+            rho = math.sqrt(ox * ox + oy * oy)
+            C = (rho - r) * (rho + r)
+            q = -(B + math.copysign(math.sqrt(disc), B))
+            if q != 0.0:
+                roots = (q / A, C / q)
+            else:
+                roots = (-B / A, -B / A)
+            for tc in roots:
+                if tc > tmin and tc < tmax and tc < best:
+                    z = oz + tc * dz
+                    if z >= -h and z <= h:
+                        best = tc
+                        part = 0
+    for cap in range(2):
+        zc = -h if cap == 0 else h
+        s0, s1 = sphere_roots(ox, oy, oz - zc, dx, dy, dz, r)
+        for tc in (s0, s1):
+            if tc > tmin and tc < tmax and tc < best:
+                z = oz + tc * dz
+                if (cap == 0 and z <= -h) or (cap == 1 and z >= h):
+                    best = tc
+                    part = 1 + cap
+    return best, part
+
+
+@njit(**JIT)
+def hit_shape(kind, params, ox, oy, oz, dx, dy, dz, tmin, tmax):
+    """Dispatch on the analytic shape kind (tracer.scene constants)."""
+    if kind == SPHERE:
+        return hit_sphere(ox, oy, oz, dx, dy, dz, params[0], tmin, tmax)
+    if kind == BOX:
+        return hit_box(ox, oy, oz, dx, dy, dz, params[0], params[1], params[2], tmin, tmax)
+    if kind == FRUSTUM:
+        return hit_frustum(ox, oy, oz, dx, dy, dz, params[0], params[1], params[2], tmin, tmax)
+    if kind == CAPSULE:
+        return hit_capsule(ox, oy, oz, dx, dy, dz, params[0], params[1], tmin, tmax)
+    return INF, -1
+
+
+@njit(**JIT)
+def shape_surface(kind, params, ox, oy, oz, dx, dy, dz, t, part):
+    """Object-space hit point (reprojected onto the surface) and outward normal (not unit)."""
+    px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
+    if kind == SPHERE:
+        r = params[0]
+        n = math.sqrt(px * px + py * py + pz * pz)
+        if n > 0.0:
+            px, py, pz = px * r / n, py * r / n, pz * r / n
+        return px, py, pz, px, py, pz
+    if kind == BOX:
+        axis = part % 3
+        d = (dx, dy, dz)
+        sgn = -1.0 if d[axis] > 0.0 else 1.0
+        if part >= 3:
+            sgn = -sgn
+        nx = sgn if axis == 0 else 0.0
+        ny = sgn if axis == 1 else 0.0
+        nz = sgn if axis == 2 else 0.0
+        hx, hy, hz = params[0], params[1], params[2]
+        px = sgn * hx if axis == 0 else min(max(px, -hx), hx)
+        py = sgn * hy if axis == 1 else min(max(py, -hy), hy)
+        pz = sgn * hz if axis == 2 else min(max(pz, -hz), hz)
+        return px, py, pz, nx, ny, nz
+    if kind == FRUSTUM:
+        rb, rt, h = params[0], params[1], params[2]
+        if part == 1:
+            return px, py, -h, 0.0, 0.0, -1.0
+        if part == 2:
+            return px, py, h, 0.0, 0.0, 1.0
+        k = (rt - rb) / (2.0 * h)
+        rz = k * pz + 0.5 * (rt + rb)
+        rho = math.sqrt(px * px + py * py)
+        if rho > 0.0:
+            px, py = px * rz / rho, py * rz / rho
+            return px, py, pz, px, py, -k * rz
+        return px, py, pz, 0.0, 0.0, (1.0 if k < 0.0 else -1.0)
+    if kind == CAPSULE:
+        r, h = params[0], params[1]
+        if part == 0:
+            rho = math.sqrt(px * px + py * py)
+            if rho > 0.0:
+                px, py = px * r / rho, py * r / rho
+            return px, py, pz, px, py, 0.0
+        zc = -h if part == 1 else h
+        qz = pz - zc
+        n = math.sqrt(px * px + py * py + qz * qz)
+        if n > 0.0:
+            px, py, qz = px * r / n, py * r / n, qz * r / n
+        return px, py, qz + zc, px, py, qz
+    return px, py, pz, 0.0, 0.0, 1.0
+
+
+@njit(inline="always", **JIT)
+def ray_shear(dx, dy, dz):
+    """Per-ray constants of the watertight test: permutation (kx, ky, kz) and shear (Sx, Sy, Sz)."""
+    ax, ay, az = abs(dx), abs(dy), abs(dz)
+    if ax >= ay and ax >= az:
+        kz = 0
+    elif ay >= az:
+        kz = 1
+    else:
+        kz = 2
+    kx = (kz + 1) % 3
+    ky = (kx + 1) % 3
+    d = (dx, dy, dz)
+    if d[kz] < 0.0:
+        kx, ky = ky, kx
+    return kx, ky, kz, d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]
+
+
+@njit(**JIT)
+def hit_triangle(ox, oy, oz, kx, ky, kz, sx, sy, sz, v, tmin, tmax):
+    """Watertight ray-triangle test (Woop, Benthin, Wald 2013); v is (3,3) vertices.
+
+    Returns (t, b1, b2): barycentrics of vertices 1 and 2 (vertex 0 has 1 - b1 - b2).
+    """
+    o = (ox, oy, oz)
+    a0, a1, a2 = v[0, kx] - o[kx], v[0, ky] - o[ky], v[0, kz] - o[kz]
+    b0, b1, b2 = v[1, kx] - o[kx], v[1, ky] - o[ky], v[1, kz] - o[kz]
+    c0, c1, c2 = v[2, kx] - o[kx], v[2, ky] - o[ky], v[2, kz] - o[kz]
+    ax, ay = a0 - sx * a2, a1 - sy * a2
+    bx, by = b0 - sx * b2, b1 - sy * b2
+    cx, cy = c0 - sx * c2, c1 - sy * c2
+    u = cx * by - cy * bx
+    w1 = ax * cy - ay * cx
+    w2 = bx * ay - by * ax
+    if (u < 0.0 or w1 < 0.0 or w2 < 0.0) and (u > 0.0 or w1 > 0.0 or w2 > 0.0):
+        return INF, 0.0, 0.0
+    det = u + w1 + w2
+    if det == 0.0:
+        return INF, 0.0, 0.0
+    tt = (u * a2 + w1 * b2 + w2 * c2) * sz
+    t = tt / det
+    if not (t > tmin and t < tmax):
+        return INF, 0.0, 0.0
+    return t, w1 / det, w2 / det

@@ -1,0 +1,195 @@
+"""The render loop: camera rays, then a Whitted ray tree per sample on an explicit stack.
+
+`prange` over image rows; each row writes only its own pixels and counters, so
+the image is the same on any thread count. A stack entry is a ray with its
+weight, its depth (bounces after the camera hit) and the list of transparent
+objects it is inside (the IOR stack of docs/shading.md, POV-Ray's rules).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
+                          schlick)
+from tracer.trace import closest_hit, surface
+from tracer.vec import normalize3
+
+#: Deepest nesting of transparent objects a ray keeps track of.
+MAX_MEDIA = 8
+
+# counters per row
+C_CAMERA, C_SECONDARY, C_SHADOW, C_NONFINITE, C_MEDIA_OVERFLOW = 0, 1, 2, 3, 4
+N_COUNTERS = 5
+
+
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, counters):
+    """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors, counts)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia = st
+    st_o[sp, 0], st_o[sp, 1], st_o[sp, 2] = ox, oy, oz
+    st_d[sp, 0], st_d[sp, 1], st_d[sp, 2] = dx, dy, dz
+    st_w[sp, 0], st_w[sp, 1], st_w[sp, 2] = wr, wg, wb
+    st_depth[sp] = depth
+    st_nmedia[sp] = nmed
+    st_media[sp, :] = media
+    st_mior[sp, :] = mior
+    counters[C_SECONDARY] += 1
+    return sp + 1
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
+    """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia = st
+    rr = 0.0
+    rg = 0.0
+    rb = 0.0
+    media = np.zeros(MAX_MEDIA, dtype=np.int64)
+    mior = np.ones(MAX_MEDIA)
+    sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, 0, counters)
+    counters[C_SECONDARY] -= 1   # the camera ray is counted apart
+    while sp > 0:
+        sp -= 1
+        ox, oy, oz = st_o[sp, 0], st_o[sp, 1], st_o[sp, 2]
+        dx, dy, dz = st_d[sp, 0], st_d[sp, 1], st_d[sp, 2]
+        wr, wg, wb = st_w[sp, 0], st_w[sp, 1], st_w[sp, 2]
+        depth = st_depth[sp]
+        nmed = st_nmedia[sp]
+        media[:] = st_media[sp]
+        mior[:] = st_mior[sp]
+        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf)
+        if obj < 0:
+            continue   # background is black
+        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
+        # double-sided: face both normals toward the incoming ray
+        if gx * dx + gy * dy + gz * dz > 0.0:
+            gx, gy, gz = -gx, -gy, -gz
+            nx, ny, nz = -nx, -ny, -nz
+        vx, vy, vz = -dx, -dy, -dz
+        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err)
+        counters[C_SHADOW] += n_sh
+        rr += wr * lr
+        rg += wg * lg
+        rb += wb * lb
+        if depth >= max_depth:
+            continue
+        cos_i = min(max(nx * vx + ny * vy + nz * vz, 0.0), 1.0)
+        gloss = P.m_gloss[mat]
+        ex, ey, ez = reflect(dx, dy, dz, nx, ny, nz, gx, gy, gz)
+        qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, 1.0)
+        if P.m_transparent[mat] == 0:
+            if gloss > 0.0:
+                fr = gloss * schlick(P.m_f0[mat, 0], P.m_f90[mat, 0], cos_i)
+                fg = gloss * schlick(P.m_f0[mat, 1], P.m_f90[mat, 1], cos_i)
+                fb = gloss * schlick(P.m_f0[mat, 2], P.m_f90[mat, 2], cos_i)
+                if fr > 0.0 or fg > 0.0 or fb > 0.0:
+                    sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * fr, wg * fg, wb * fb, depth + 1,
+                               media, mior, nmed, counters)
+            continue
+        # transparent: the relative index from the IOR stack (POV-Ray's containment rules)
+        ior = P.m_ior[mat]
+        pos = -1
+        for k in range(nmed):
+            if media[k] == obj:
+                pos = k
+        new_media = media.copy()
+        new_mior = mior.copy()
+        new_n = nmed
+        if pos < 0:                       # entering obj (from outside, or from an enclosing object)
+            n_i = 1.0 if nmed == 0 else mior[nmed - 1]
+            n_t = ior
+            if nmed < MAX_MEDIA:
+                new_media[nmed] = obj
+                new_mior[nmed] = ior
+                new_n = nmed + 1
+            else:
+                counters[C_MEDIA_OVERFLOW] += 1
+        elif pos == nmed - 1:             # leaving the innermost object
+            new_n = nmed - 1
+            n_i = mior[pos]
+            n_t = 1.0 if new_n == 0 else mior[new_n - 1]
+        else:                             # leaving an object that is not the innermost
+            for k in range(pos, nmed - 1):
+                new_media[k] = media[k + 1]
+                new_mior[k] = mior[k + 1]
+            new_n = nmed - 1
+            n_i = 1.0
+            n_t = 1.0
+        eta = n_t / n_i
+        fres, cos_t = fresnel_dielectric(cos_i, eta)
+        if fres >= 1.0:
+            # total internal reflection: the whole weight follows the mirror ray, unfiltered (POV-Ray)
+            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr, wg, wb, depth + 1, media, mior, nmed, counters)
+            continue
+        refl = gloss * fres
+        if refl > 0.0:
+            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * refl, wg * refl, wb * refl, depth + 1,
+                       media, mior, nmed, counters)
+        tw = (1.0 - P.m_opacity[mat]) * (1.0 - refl)
+        if tw > 0.0:
+            if abs(eta - 1.0) < 1e-10:
+                ex, ey, ez = dx, dy, dz
+            else:
+                ex, ey, ez = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
+            side = 1.0 if ex * gx + ey * gy + ez * gz >= 0.0 else -1.0
+            qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * tw, wg * tw, wb * tw, depth + 1,
+                       new_media, new_mior, new_n, counters)
+    return rr, rg, rb
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters):
+    """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64."""
+    eye = P.cam_vecs[0]
+    right = P.cam_vecs[1]
+    up = P.cam_vecs[2]
+    fwd = P.cam_vecs[3]
+    focal, h_ap, v_ap, h_off, v_off, proj = (P.cam_params[0], P.cam_params[1], P.cam_params[2],
+                                            P.cam_params[3], P.cam_params[4], P.cam_params[5])
+    ortho = proj > 0.5
+    inv_n2 = 1.0 / (n_sub * n_sub)
+    depth_cap = 2 * max_depth + 4
+    for y in prange(row0, row1):
+        st_o = np.empty((depth_cap, 3))
+        st_d = np.empty((depth_cap, 3))
+        st_w = np.empty((depth_cap, 3))
+        st_depth = np.empty(depth_cap, dtype=np.int64)
+        st_media = np.empty((depth_cap, MAX_MEDIA), dtype=np.int64)
+        st_mior = np.empty((depth_cap, MAX_MEDIA))
+        st_nmedia = np.empty(depth_cap, dtype=np.int64)
+        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia)
+        cnt = counters[y]
+        for x in range(width):
+            ar = 0.0
+            ag = 0.0
+            ab = 0.0
+            for j in range(n_sub):
+                y0 = 0.5 - (y + (j + 0.5) / n_sub) / height
+                for i in range(n_sub):
+                    x0 = (x + (i + 0.5) / n_sub) / width - 0.5
+                    sx = h_off + x0 * h_ap
+                    sy = v_off + y0 * v_ap
+                    if ortho:
+                        ox = eye[0] + right[0] * sx + up[0] * sy
+                        oy = eye[1] + right[1] * sx + up[1] * sy
+                        oz = eye[2] + right[2] * sx + up[2] * sy
+                        dx, dy, dz = fwd[0], fwd[1], fwd[2]
+                    else:
+                        ox, oy, oz = eye[0], eye[1], eye[2]
+                        dx, dy, dz = normalize3(fwd[0] * focal + right[0] * sx + up[0] * sy,
+                                                fwd[1] * focal + right[1] * sx + up[1] * sy,
+                                                fwd[2] * focal + right[2] * sx + up[2] * sy)
+                    cnt[C_CAMERA] += 1
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt)
+                    if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
+                        ar += r
+                        ag += g
+                        ab += b
+                    else:
+                        cnt[C_NONFINITE] += 1
+            image[y, x, 0] = ar * inv_n2
+            image[y, x, 1] = ag * inv_n2
+            image[y, x, 2] = ab * inv_n2

@@ -1,0 +1,79 @@
+"""Render a `Scene`: pack it, build the BVHs, run the compiled kernel, report times and counts."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tracer import kernel
+from tracer.effects import Effects, analyse
+from tracer.pack import pack
+from tracer.scene import Scene
+
+
+@dataclass(frozen=True)
+class RenderStats:
+    build_seconds: float      # packing + BVH construction
+    jit_seconds: float        # compiling or loading the cached kernel
+    trace_seconds: float
+    camera_rays: int
+    secondary_rays: int
+    shadow_rays: int
+    nonfinite_samples: int    # samples dropped for NaN/inf (0 on every scene in the suite)
+    media_overflow: int       # rays nested deeper than kernel.MAX_MEDIA transparent objects
+
+    @property
+    def rays(self) -> int:
+        return self.camera_rays + self.secondary_rays + self.shadow_rays
+
+    @property
+    def rays_per_second(self) -> float:
+        return self.rays / self.trace_seconds if self.trace_seconds > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    image: np.ndarray                 # (H,W,3) float64, linear Rec.709
+    effects: Effects
+    stats: RenderStats
+    warnings: tuple = field(default=())
+
+
+def compile_kernel(scene: Scene, packed=None) -> float:
+    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken."""
+    packed = pack(scene) if packed is None else packed
+    t0 = time.perf_counter()
+    image = np.zeros((1, 1, 3))
+    counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
+    kernel.render_rows(packed, 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    return time.perf_counter() - t0
+
+
+def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int] | None = None) -> RenderResult:
+    """Render the whole image (or rows [r0, r1) of it; other rows stay black)."""
+    s = scene.settings
+    effects = analyse(scene) if effects is None else effects
+    t0 = time.perf_counter()
+    packed = pack(scene)
+    t_build = time.perf_counter() - t0
+    t_jit = compile_kernel(scene, packed)
+    image = np.zeros((s.height, s.width, 3))
+    counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
+    r0, r1 = rows if rows is not None else (0, s.height)
+    t0 = time.perf_counter()
+    kernel.render_rows(packed, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image, counters)
+    t_trace = time.perf_counter() - t0
+    c = counters.sum(axis=0)
+    stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,
+                        camera_rays=int(c[kernel.C_CAMERA]), secondary_rays=int(c[kernel.C_SECONDARY]),
+                        shadow_rays=int(c[kernel.C_SHADOW]), nonfinite_samples=int(c[kernel.C_NONFINITE]),
+                        media_overflow=int(c[kernel.C_MEDIA_OVERFLOW]))
+    warnings = []
+    if stats.nonfinite_samples:
+        warnings.append(f"{stats.nonfinite_samples} samples were NaN or infinite and were dropped")
+    if stats.media_overflow:
+        warnings.append(f"{stats.media_overflow} rays entered more than {kernel.MAX_MEDIA} nested "
+                        "transparent objects; the deepest were ignored")
+    return RenderResult(image=image, effects=effects, stats=stats, warnings=tuple(warnings))

@@ -1,0 +1,158 @@
+"""Local shading, shadow transmission, Fresnel and Snell: the formulas of docs/shading.md.
+
+Spawned rays start at the hit point moved along the geometric normal, to the side
+the new ray leaves on, by OFFSET times the point's rounding-error scale (the
+largest row sum |M||p| of its transform): a relative offset that follows the
+magnitude of the coordinates, never a fixed epsilon (reference/numerics.md §3).
+"""
+
+import math
+
+from numba import njit
+
+from tracer.pack import MESH_OBJECT
+from tracer.trace import closest_hit
+from tracer.vec import JIT, normalize3
+
+#: Relative spawn offset (about 45,000 float64 ulps of the point's magnitude).
+OFFSET = 1.0e-11
+#: POV-Ray's test for a light on the far side of the surface.
+NDL_MIN = 1.0e-10
+#: Most surfaces a shadow ray passes through before it is taken as blocked.
+MAX_SHADOW_CROSSINGS = 64
+
+
+@njit(inline="always", **JIT)
+def offset_point(px, py, pz, gx, gy, gz, err, side):
+    """The point moved to `side` (+1/-1) of the geometric normal g by OFFSET * err."""
+    s = side * OFFSET * err
+    return px + s * gx, py + s * gy, pz + s * gz
+
+
+@njit(**JIT)
+def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax):
+    """Fraction of light that crosses the segment: product of (1 - opacity) over every surface crossed."""
+    trans = 1.0
+    tmin = 0.0
+    for _ in range(MAX_SHADOW_CROSSINGS):
+        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax)
+        if obj < 0:
+            return trans
+        if P.obj_kind[obj] == MESH_OBJECT:
+            mat = P.tri_mat[part]
+        else:
+            mat = P.obj_material[obj]
+        trans *= 1.0 - P.m_opacity[mat]
+        if trans <= 0.0:
+            return 0.0
+        # step past this crossing: the parameter is world distance (unit direction)
+        px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
+        scale = 1.0 + max(abs(px), abs(py), abs(pz)) + t
+        tmin = t + OFFSET * scale
+    return 0.0
+
+
+@njit(**JIT)
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err):
+    """Emission + diffuse + highlight at a hit, lights and shadows included.
+
+    n is the shading normal and g the geometric normal, both facing the viewer;
+    v points to the viewer. Returns (r, g, b, shadow rays traced).
+    """
+    opacity = P.m_opacity[mat]
+    dr = P.m_emission[mat, 0]
+    dg = P.m_emission[mat, 1]
+    db = P.m_emission[mat, 2]
+    ks = P.m_ks[mat]
+    n_exp = P.m_exp[mat]
+    ar, ag, ab = P.m_albedo[mat, 0], P.m_albedo[mat, 1], P.m_albedo[mat, 2]
+    spec_r = 0.0
+    spec_g = 0.0
+    spec_b = 0.0
+    n_shadow = 0
+    for li in range(P.l_kind.shape[0]):
+        if P.l_kind[li] == 0:
+            lx, ly, lz = P.l_pos[li, 0] - px, P.l_pos[li, 1] - py, P.l_pos[li, 2] - pz
+            dist = math.sqrt(lx * lx + ly * ly + lz * lz)
+            if dist == 0.0:
+                continue
+            lx, ly, lz = lx / dist, ly / dist, lz / dist
+            fd = P.l_fade[li]
+            k = 1.0 / (math.pi * (fd * fd + dist * dist))
+            cr, cg, cb = P.l_intensity[li, 0] * k, P.l_intensity[li, 1] * k, P.l_intensity[li, 2] * k
+            tmax = dist
+        else:
+            lx, ly, lz = -P.l_dir[li, 0], -P.l_dir[li, 1], -P.l_dir[li, 2]
+            k = 1.0 / math.pi
+            cr, cg, cb = P.l_irradiance[li, 0] * k, P.l_irradiance[li, 1] * k, P.l_irradiance[li, 2] * k
+            tmax = math.inf
+        ndl = nx * lx + ny * ly + nz * lz
+        if ndl <= NDL_MIN:
+            continue
+        side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
+        ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+        n_shadow += 1
+        tr = shadow_transmittance(P, ox, oy, oz, lx, ly, lz, tmax)
+        if tr <= 0.0:
+            continue
+        cr *= tr
+        cg *= tr
+        cb *= tr
+        dr += ar * cr * ndl
+        dg += ag * cg * ndl
+        db += ab * cb * ndl
+        if ks > 0.0:
+            hx, hy, hz = normalize3(lx + vx, ly + vy, lz + vz)
+            ndh = nx * hx + ny * hy + nz * hz
+            if ndh > 0.0:
+                s = ks * ndh ** n_exp
+                spec_r += s * cr
+                spec_g += s * cg
+                spec_b += s * cb
+    return (opacity * dr + spec_r, opacity * dg + spec_g, opacity * db + spec_b, n_shadow)
+
+
+@njit(inline="always", **JIT)
+def fresnel_dielectric(cos_i, eta):
+    """Exact unpolarised Fresnel reflectance; cos_i in [0,1] on the incident side, eta = n_t / n_i.
+
+    Returns (F, cos_t); F = 1 and cos_t = 0 beyond the critical angle.
+    """
+    cos_i = min(max(cos_i, 0.0), 1.0)
+    if abs(eta - 1.0) < 1e-10:
+        return 0.0, cos_i
+    sin2_t = (1.0 - cos_i * cos_i) / (eta * eta)
+    if sin2_t >= 1.0:
+        return 1.0, 0.0
+    cos_t = math.sqrt(max(0.0, 1.0 - sin2_t))
+    if cos_i == 0.0:
+        return 1.0, cos_t
+    r_par = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
+    r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
+    return 0.5 * (r_par * r_par + r_perp * r_perp), cos_t
+
+
+@njit(inline="always", **JIT)
+def schlick(f0, f90, cos):
+    c = 1.0 - min(max(cos, 0.0), 1.0)
+    c2 = c * c
+    return f0 + (f90 - f0) * (c2 * c2 * c)
+
+
+@njit(inline="always", **JIT)
+def reflect(dx, dy, dz, nx, ny, nz, gx, gy, gz):
+    """Mirror direction about n; if it dips below the geometric surface, mirror about g instead
+    (POV-Ray's reflection fix for interpolated normals)."""
+    k = 2.0 * (dx * nx + dy * ny + dz * nz)
+    rx, ry, rz = dx - k * nx, dy - k * ny, dz - k * nz
+    if rx * gx + ry * gy + rz * gz < 0.0:
+        k = 2.0 * (dx * gx + dy * gy + dz * gz)
+        rx, ry, rz = dx - k * gx, dy - k * gy, dz - k * gz
+    return normalize3(rx, ry, rz)
+
+
+@njit(inline="always", **JIT)
+def refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t):
+    """Snell direction for incident d, normal n facing the incident side, eta = n_t / n_i."""
+    k = cos_i / eta - cos_t
+    return normalize3(dx / eta + k * nx, dy / eta + k * ny, dz / eta + k * nz)

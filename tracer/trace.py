@@ -1,0 +1,172 @@
+"""Closest-hit queries through the two-level BVH, and the world-space surface at a hit.
+
+`closest_hit` walks the TLAS in world space; at a mesh-instance leaf it moves the
+ray into the instance's object space (unnormalised direction, so t is shared)
+and walks that prototype's BLAS. Explicit stacks, no recursion.
+"""
+
+import numpy as np
+from numba import njit
+
+from tracer.bvh import slab
+from tracer.intersect import INF, hit_shape, hit_triangle, ray_shear, shape_surface
+from tracer.pack import MESH_OBJECT
+from tracer.vec import JIT, normalize3, point_error_scale, xform_dir, xform_normal, xform_point
+
+STACK = 64
+
+
+@njit(inline="always", **JIT)
+def _inv(d):
+    return 1.0 / d   # +-inf for a zero component (error_model numpy); the slab test copes
+
+
+@njit(**JIT)
+def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest):
+    """Closest triangle of prototype `proto` for an object-space ray: (t, triangle, b1, b2)."""
+    node_off = P.proto_node_off[proto]
+    tri_off = P.proto_tri_off[proto]
+    kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
+    ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    stack = np.empty(STACK, dtype=np.int64)
+    sp = 0
+    best_tri = -1
+    bu = 0.0
+    bv = 0.0
+    if slab(P.blas_min, P.blas_max, node_off, ox, oy, oz, ix, iy, iz, tbest) == INF:
+        return tbest, -1, 0.0, 0.0
+    stack[0] = 0
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        node = stack[sp] + node_off
+        cnt = P.blas_n[node]
+        if cnt > 0:
+            first = P.blas_a[node]
+            for k in range(first, first + cnt):
+                tri = tri_off + k
+                t, b1, b2 = hit_triangle(ox, oy, oz, kx, ky, kz, sx, sy, sz, P.tri_v[tri], tmin, tbest)
+                if t < tbest:
+                    tbest = t
+                    best_tri = tri
+                    bu = b1
+                    bv = b2
+            continue
+        left = P.blas_a[node]
+        tl = slab(P.blas_min, P.blas_max, left + node_off, ox, oy, oz, ix, iy, iz, tbest)
+        tr = slab(P.blas_min, P.blas_max, left + 1 + node_off, ox, oy, oz, ix, iy, iz, tbest)
+        if tl != INF and tr != INF:
+            if tl <= tr:   # visit the nearer first: push it last
+                stack[sp] = left + 1
+                stack[sp + 1] = left
+            else:
+                stack[sp] = left
+                stack[sp + 1] = left + 1
+            sp += 2
+        elif tl != INF:
+            stack[sp] = left
+            sp += 1
+        elif tr != INF:
+            stack[sp] = left + 1
+            sp += 1
+    return tbest, best_tri, bu, bv
+
+
+@njit(**JIT)
+def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax):
+    """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2); object -1 = miss."""
+    best_t = tmax
+    best_obj = -1
+    best_part = -1
+    bu = 0.0
+    bv = 0.0
+    if P.obj_kind.shape[0] == 0:
+        return INF, -1, -1, 0.0, 0.0
+    ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    if slab(P.tlas_min, P.tlas_max, 0, ox, oy, oz, ix, iy, iz, best_t) == INF:
+        return INF, -1, -1, 0.0, 0.0
+    stack = np.empty(STACK, dtype=np.int64)
+    stack[0] = 0
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        node = stack[sp]
+        cnt = P.tlas_n[node]
+        if cnt > 0:
+            first = P.tlas_a[node]
+            for k in range(first, first + cnt):
+                obj = P.tlas_order[k]
+                inv = P.obj_inv[obj]
+                lox, loy, loz = xform_point(inv, ox, oy, oz)
+                ldx, ldy, ldz = xform_dir(inv, dx, dy, dz)
+                kind = P.obj_kind[obj]
+                if kind == MESH_OBJECT:
+                    t, tri, b1, b2 = _blas_hit(P, P.obj_ref[obj], lox, loy, loz, ldx, ldy, ldz, tmin, best_t)
+                    if tri >= 0 and t < best_t:
+                        best_t, best_obj, best_part, bu, bv = t, obj, tri, b1, b2
+                else:
+                    t, part = hit_shape(kind, P.obj_params[obj], lox, loy, loz, ldx, ldy, ldz, tmin, best_t)
+                    if t < best_t:
+                        best_t, best_obj, best_part = t, obj, part
+            continue
+        left = P.tlas_a[node]
+        tl = slab(P.tlas_min, P.tlas_max, left, ox, oy, oz, ix, iy, iz, best_t)
+        tr = slab(P.tlas_min, P.tlas_max, left + 1, ox, oy, oz, ix, iy, iz, best_t)
+        if tl != INF and tr != INF:
+            if tl <= tr:
+                stack[sp] = left + 1
+                stack[sp + 1] = left
+            else:
+                stack[sp] = left
+                stack[sp + 1] = left + 1
+            sp += 2
+        elif tl != INF:
+            stack[sp] = left
+            sp += 1
+        elif tr != INF:
+            stack[sp] = left + 1
+            sp += 1
+    if best_obj < 0:
+        return INF, -1, -1, 0.0, 0.0
+    return best_t, best_obj, best_part, bu, bv
+
+
+@njit(**JIT)
+def surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
+    """World hit point, unit geometric normal, unit shading normal (both outward, unflipped),
+    the material index and the point's rounding-error scale."""
+    xf = P.obj_xform[obj]
+    inv = P.obj_inv[obj]
+    lox, loy, loz = xform_point(inv, ox, oy, oz)
+    ldx, ldy, ldz = xform_dir(inv, dx, dy, dz)
+    if P.obj_kind[obj] == MESH_OBJECT:
+        v = P.tri_v[part]
+        b0 = 1.0 - b1 - b2
+        px = b0 * v[0, 0] + b1 * v[1, 0] + b2 * v[2, 0]
+        py = b0 * v[0, 1] + b1 * v[1, 1] + b2 * v[2, 1]
+        pz = b0 * v[0, 2] + b1 * v[1, 2] + b2 * v[2, 2]
+        e1x, e1y, e1z = v[1, 0] - v[0, 0], v[1, 1] - v[0, 1], v[1, 2] - v[0, 2]
+        e2x, e2y, e2z = v[2, 0] - v[0, 0], v[2, 1] - v[0, 1], v[2, 2] - v[0, 2]
+        gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        if P.tri_smooth[part]:
+            nn = P.tri_n[part]
+            sx = b0 * nn[0, 0] + b1 * nn[1, 0] + b2 * nn[2, 0]
+            sy = b0 * nn[0, 1] + b1 * nn[1, 1] + b2 * nn[2, 1]
+            sz = b0 * nn[0, 2] + b1 * nn[1, 2] + b2 * nn[2, 2]
+        else:
+            sx, sy, sz = gx, gy, gz
+        mat = P.tri_mat[part]
+    else:
+        px, py, pz, gx, gy, gz = shape_surface(P.obj_kind[obj], P.obj_params[obj], lox, loy, loz,
+                                               ldx, ldy, ldz, t, part)
+        sx, sy, sz = gx, gy, gz
+        mat = P.obj_material[obj]
+    err = point_error_scale(xf, px, py, pz)
+    wx, wy, wz = xform_point(xf, px, py, pz)
+    gx, gy, gz = xform_normal(inv, gx, gy, gz)
+    gx, gy, gz = normalize3(gx, gy, gz)
+    sx, sy, sz = xform_normal(inv, sx, sy, sz)
+    sx, sy, sz = normalize3(sx, sy, sz)
+    if sx == 0.0 and sy == 0.0 and sz == 0.0:
+        sx, sy, sz = gx, gy, gz
+    return wx, wy, wz, gx, gy, gz, sx, sy, sz, mat, err
