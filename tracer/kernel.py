@@ -26,8 +26,9 @@ N_COUNTERS = 5
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, counters):
-    """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors, counts)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia = st
+    """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors,
+    media counts, scratch)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, _ = st
     st_o[sp, 0], st_o[sp, 1], st_o[sp, 2] = ox, oy, oz
     st_d[sp, 0], st_d[sp, 1], st_d[sp, 2] = dx, dy, dz
     st_w[sp, 0], st_w[sp, 1], st_w[sp, 2] = wr, wg, wb
@@ -42,12 +43,17 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 @njit(cache=True, error_model="numpy", nogil=True)
 def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia = st
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch = st
     rr = 0.0
     rg = 0.0
     rb = 0.0
-    media = np.zeros(MAX_MEDIA, dtype=np.int64)
-    mior = np.ones(MAX_MEDIA)
+    # scratch rows: the popped ray's media (0, 1) and the refracted ray's (2, 3)
+    media = scratch[0]
+    mior = scratch[1]
+    new_media = scratch[2]
+    new_mior = scratch[3]
+    media[:] = 0
+    mior[:] = 1.0
     sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, 0, counters)
     counters[C_SECONDARY] -= 1   # the camera ray is counted apart
     while sp > 0:
@@ -94,8 +100,8 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         for k in range(nmed):
             if media[k] == obj:
                 pos = k
-        new_media = media.copy()
-        new_mior = mior.copy()
+        new_media[:] = media
+        new_mior[:] = mior
         new_n = nmed
         if pos < 0:                       # entering obj (from outside, or from an enclosing object)
             n_i = 1.0 if nmed == 0 else mior[nmed - 1]
@@ -157,10 +163,11 @@ def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters)
         st_d = np.empty((depth_cap, 3))
         st_w = np.empty((depth_cap, 3))
         st_depth = np.empty(depth_cap, dtype=np.int64)
-        st_media = np.empty((depth_cap, MAX_MEDIA), dtype=np.int64)
+        st_media = np.empty((depth_cap, MAX_MEDIA))   # object ids, exact in float64
         st_mior = np.empty((depth_cap, MAX_MEDIA))
         st_nmedia = np.empty(depth_cap, dtype=np.int64)
-        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia)
+        scratch = np.empty((4, MAX_MEDIA))
+        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch)
         cnt = counters[y]
         for x in range(width):
             ar = 0.0
