@@ -47,6 +47,20 @@ def look_at_camera(eye, target, up=(0.0, 1.0, 0.0), **kw) -> S.Camera:
     return S.Camera(eye=eye, right=r, up=u, forward=f, **kw)
 
 
+def _inverse(xform: np.ndarray, what: str) -> np.ndarray:
+    """Inverse of an object-to-world matrix, or SceneError naming `what` if it is singular."""
+    xform = np.asarray(xform, dtype=np.float64)
+    if xform.shape != (4, 4) or not np.all(np.isfinite(xform)):
+        raise S.SceneError(f"{what}: transform must be a finite 4x4 matrix")
+    try:
+        inv = np.linalg.inv(xform)
+    except np.linalg.LinAlgError:
+        inv = None
+    if inv is None or not np.all(np.isfinite(inv)) or not np.allclose(inv @ xform, np.eye(4), atol=1e-8):
+        raise S.SceneError(f"{what}: transform is singular (zero scale?)")
+    return inv
+
+
 class SceneBuilder:
     """Accumulates scene content; `build()` returns the frozen `Scene`."""
 
@@ -76,9 +90,10 @@ class SceneBuilder:
     # -- analytic shapes --------------------------------------------------
     def shape(self, kind: int, params, xform=None, material: int = 0, name: str = "") -> int:
         xform = np.eye(4) if xform is None else np.asarray(xform, dtype=np.float64)
+        name = name or f"shape{len(self._shapes)}"
         p = np.zeros(4)
         p[: len(params)] = params
-        self._shapes.append((kind, p, xform, np.linalg.inv(xform), material, name or f"shape{len(self._shapes)}"))
+        self._shapes.append((kind, p, xform, _inverse(xform, f"shape {name}"), material, name))
         return len(self._shapes) - 1
 
     def sphere(self, center=(0, 0, 0), radius=1.0, material=0, name="", xform=None) -> int:
@@ -108,8 +123,8 @@ class SceneBuilder:
 
     def instance(self, prototype: int, xform=None, name="") -> int:
         xform = np.eye(4) if xform is None else np.asarray(xform, dtype=np.float64)
-        self._instances.append((prototype, xform, np.linalg.inv(xform),
-                                name or self._prototypes[prototype].name))
+        name = name or self._prototypes[prototype].name
+        self._instances.append((prototype, xform, _inverse(xform, f"mesh instance {name}"), name))
         return len(self._instances) - 1
 
     def mesh(self, points, triangles, material=0, xform=None, name="", **kw) -> int:

@@ -167,8 +167,15 @@ class Shapes:
         object.__setattr__(self, "material", _frozen("shapes.material", self.material, np.int32, (n,)))
         object.__setattr__(self, "names", _names("shapes", self.names, n))
         for i in range(n):
-            if int(self.kind[i]) not in SHAPE_KIND_NAMES:
-                raise SceneError(f"shape {self.names[i]}: unknown kind {int(self.kind[i])}")
+            kind = int(self.kind[i])
+            if kind not in SHAPE_KIND_NAMES:
+                raise SceneError(f"shape {self.names[i]}: unknown kind {kind}")
+            p = self.params[i]
+            sizes = {SPHERE: p[:1], BOX: p[:3], FRUSTUM: p[2:3], CAPSULE: p[:2]}[kind]
+            radii_ok = kind != FRUSTUM or (p[0] >= 0 and p[1] >= 0 and max(p[0], p[1]) > 0)
+            if np.any(sizes <= 0) or not radii_ok:
+                raise SceneError(f"shape {self.names[i]}: {SHAPE_KIND_NAMES[kind]} with non-positive size "
+                                 f"{tuple(float(x) for x in p)}")
 
     @staticmethod
     def empty() -> "Shapes":

@@ -1,0 +1,91 @@
+"""`load_scene`: one USD stage at one time code -> a `tracer.scene.Scene` plus warnings.
+
+Geometry comes first (a broken transform is reported at the prim that has
+it), then the world bounds (for the default camera and the lights' fade
+distance), the camera, the lights (the default light needs the camera).
+Everything is read at one `Usd.TimeCode`; any USD error met on the way, or a
+scene invariant broken, becomes a UsdLoadError naming the file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pxr import Gf, Tf, Usd, UsdGeom
+
+from tracer import scene as S
+from tracer.builder import SceneBuilder
+from usd_io.camera import choose_camera
+from usd_io.emit import GeometryEmitter
+from usd_io.lights import add_default_light, add_lights
+from usd_io.materials import MaterialTable
+from usd_io.report import Report, UsdLoadError, stage_file
+from usd_io.stage import choose_time, open_stage, tf_message
+from usd_io.traverse import DRAWN_PURPOSES, walk
+from usd_io.xforms import Transforms
+
+FADE_FRACTION = 1e-4  # light fade distance per unit of the scene's bounding-box diagonal (docs/shading.md)
+
+
+@dataclass(frozen=True)
+class Conversion:
+    """The scene, the warnings met on the way, the time code read (None = Default), the camera used."""
+
+    scene: S.Scene
+    warnings: tuple[str, ...]
+    time: float | None
+    camera_path: str | None
+
+
+def load_scene(path, *, frame: float | None = None, camera: str | None = None, width: int = 320,
+               height: int = 240, spp: int = 1, max_depth: int = 5) -> Conversion:
+    """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
+
+    frame: the time code to read (None: the stage's startTimeCode if it authors
+    a time range, else Default). camera: the path of the Camera prim to render
+    through (None: see `usd_io.camera`).
+    """
+    settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth)
+    report = Report()
+    stage = open_stage(path, report)
+    try:
+        return _convert(stage, str(path), report, settings, frame, camera)
+    except Tf.ErrorException as exc:
+        raise UsdLoadError(f"USD failed while converting: {tf_message(exc)}", file=stage_file(stage)) from None
+    except S.SceneError as exc:
+        raise UsdLoadError(str(exc), file=stage_file(stage)) from None
+
+
+def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings, frame, camera) -> Conversion:
+    time = choose_time(stage, frame, report)
+    transforms = Transforms(time)
+    builder = SceneBuilder()
+    found = walk(stage.GetPseudoRoot(), time, report)
+    GeometryEmitter(builder, MaterialTable(builder, time, report), transforms, time, report).add(found)
+    bounds = world_bounds(stage, time)
+    scene_camera, camera_path = choose_camera(stage, camera, time, transforms, settings.width, settings.height,
+                                              bounds, report)
+    fade = fade_distance(bounds)
+    add_lights(found.lights, time, transforms, builder, fade, report)
+    if builder.light_count == 0:
+        add_default_light(scene_camera, builder, fade, report, unsupported_only=bool(found.lights))
+    scene = builder.build(scene_camera, settings, source=source,
+                          frame=None if time.IsDefault() else time.GetValue(),
+                          up_axis=str(UsdGeom.GetStageUpAxis(stage)),
+                          meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)))
+    return Conversion(scene, report.warnings(), scene.frame, camera_path)
+
+
+def world_bounds(stage: Usd.Stage, time: Usd.TimeCode) -> Gf.Range3d:
+    """The world-space bounding box of everything drawn (purposes default and render)."""
+    cache = UsdGeom.BBoxCache(time, list(DRAWN_PURPOSES))
+    bounds = cache.ComputeWorldBound(stage.GetPseudoRoot()).ComputeAlignedRange()
+    finite = bounds.IsEmpty() or np.all(np.isfinite([*bounds.GetMin(), *bounds.GetMax()]))
+    return bounds if finite else Gf.Range3d()  # a NaN transform somewhere not drawn: no usable bounds
+
+
+def fade_distance(bounds: Gf.Range3d) -> float:
+    """FADE_FRACTION times the bounds' diagonal (FADE_FRACTION itself for empty or flat-zero bounds)."""
+    diagonal = 0.0 if bounds.IsEmpty() else float(bounds.GetSize().GetLength())
+    return FADE_FRACTION * diagonal if np.isfinite(diagonal) and diagonal > 0 else FADE_FRACTION

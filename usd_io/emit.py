@@ -1,0 +1,96 @@
+"""Put the gprims a walk found into the scene builder, expanding PointInstancers.
+
+Analytic shapes become one Shapes row per drawn copy (they are cheap); meshes
+become one MeshPrototype per (source mesh, per-face materials) and one instance
+per drawn copy, so the instance proxies of one scene-graph prototype (keyed by
+the prim's path in the prototype) and the instances of a PointInstancer
+prototype all share a single MeshPrototype. PointInstancers nest: a prototype
+may hold instancers of its own, whose placements compose with the outer ones.
+
+Names: a prim drawn in place is named by its path; an instance of a
+PointInstancer prototype by "<instancer>[<instance number>]:<prim path>".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pxr import Usd
+
+from tracer.builder import SceneBuilder
+from usd_io import geometry, instancer
+from usd_io.materials import MaterialTable
+from usd_io.report import Report
+from usd_io.traverse import Found, walk
+from usd_io.xforms import Transforms, invertible
+
+IN_PLACE = (np.eye(4)[None], ("",))  # placements and name prefixes of prims drawn where they are
+
+
+class GeometryEmitter:
+    """Adds gprims to a SceneBuilder, sharing mesh prototypes between copies."""
+
+    def __init__(self, builder: SceneBuilder, materials: MaterialTable, transforms: Transforms,
+                 time: Usd.TimeCode, report: Report):
+        self._builder, self._materials, self._transforms = builder, materials, transforms
+        self._time, self._report = time, report
+        self._meshes: dict[str, geometry.TriMesh | None] = {}  # source path -> triangles
+        self._prototypes: dict[tuple, int] = {}                # (source path, materials) -> prototype
+
+    def add(self, found: Found, placements: np.ndarray = IN_PLACE[0], prefixes: tuple = IN_PLACE[1],
+            enclosing: tuple[str, ...] = ()) -> None:
+        """Draw `found` once per placement (n,4,4), naming each copy with its prefix."""
+        for prim in found.gprims:
+            self._gprim(prim, placements, prefixes)
+        for prim in found.instancers:
+            instancer.require_acyclic(prim, enclosing)
+            path = str(prim.GetPath())
+            for group in instancer.expand(prim, self._time, self._transforms, self._report):
+                inner = walk(group.root, self._time, self._report, prototype=True)
+                for light in inner.lights:
+                    self._report.note("lights inside PointInstancer prototypes are not instanced", str(light.GetPath()),
+                                      noun="light", tail="skipped")
+                composed = np.einsum("aij,bjk->abik", placements, group.placements).reshape(-1, 4, 4)
+                names = tuple(f"{outer}{path}[{i}]:" for outer in prefixes for i in group.ids)
+                self.add(inner, composed, names, enclosing + (path,))
+
+    def _gprim(self, prim: Usd.Prim, placements: np.ndarray, prefixes: tuple) -> None:
+        world = placements @ self._transforms.world(prim)
+        path = str(prim.GetPath())
+        if str(prim.GetTypeName()) in ("Mesh", "Plane"):
+            prototype = self._prototype(prim)
+            if prototype is None:
+                return
+            for xform, prefix in zip(world, prefixes):
+                if self._drawable(xform, path):
+                    self._builder.instance(prototype, xform, prefix + path)
+            return
+        shape = geometry.analytic(prim, self._time, self._report)
+        if shape is None:
+            return
+        material = self._materials.for_prim(prim)
+        for xform, prefix in zip(world, prefixes):
+            if self._drawable(xform, path):
+                self._builder.shape(shape.kind, shape.params, xform @ shape.local, material, prefix + path)
+
+    def _prototype(self, prim: Usd.Prim) -> int | None:
+        """The shared MeshPrototype of a Mesh or Plane with its current materials, or None if undrawable."""
+        source = str(prim.GetPrimInPrototype().GetPath() if prim.IsInstanceProxy() else prim.GetPath())
+        if source not in self._meshes:
+            convert = geometry.mesh if prim.GetTypeName() == "Mesh" else geometry.plane
+            self._meshes[source] = convert(prim, self._time, self._report)
+        tri = self._meshes[source]
+        if tri is None:
+            return None
+        material = self._materials.for_faces(prim, tri.face_count)[tri.faces]
+        key = (source, material.tobytes())
+        if key not in self._prototypes:
+            self._prototypes[key] = self._builder.prototype(
+                tri.points, tri.triangles, material, corner_normals=tri.corner_normals,
+                corner_uvs=tri.corner_uvs, name=source)
+        return self._prototypes[key]
+
+    def _drawable(self, xform: np.ndarray, path: str) -> bool:
+        if invertible(xform):
+            return True
+        self._report.note("zero-scale (singular) transform", path, tail="skipped")
+        return False

@@ -1,0 +1,341 @@
+"""UsdGeom gprims -> analytic shapes or triangle meshes, in the prim's object space.
+
+Analytic shapes (Sphere, Cube, Cylinder, Cylinder_1, Cone, Capsule, Capsule_1)
+become one canonical `tracer.scene` shape (axis +Z, centred at the origin) plus
+`local`, the matrix that turns that canonical frame into the prim's `axis`;
+the caller composes it with the prim's world transform. Plane and Mesh become a
+`TriMesh`. Every fallback comes from the schema (an unauthored attribute's
+`Get` returns it).
+
+Mesh rules (docs/usd_mapping.md): n-gons are fan-triangulated when the fan is
+valid (convex faces, and any face star-shaped from its first vertex); other
+faces are ear-clipped in their best-fit (Newell) plane. Faces in holeIndices and
+faces with fewer than 3 vertices are skipped, zero-area triangles dropped, each
+with a count in one warning per mesh. Normals: `primvars:normals` wins over
+`normals`; any interpolation becomes per-triangle-corner normals; none authored
+means faceted. `primvars:st` becomes per-corner uvs. Subdivision surfaces are
+rendered as their control cage (one warning for all of them).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pxr import Usd, UsdGeom
+
+from tracer import scene as S
+from usd_io.report import Report, UsdLoadError
+
+# Relative area below which a triangle counts as zero-area: |cross| <= eps * longest_edge^2.
+_ZERO_AREA = 1e-12
+
+
+@dataclass(frozen=True)
+class Analytic:
+    """One canonical analytic shape; `local` maps its +Z frame to the prim's axis."""
+
+    kind: int
+    params: tuple
+    local: np.ndarray
+
+
+@dataclass(frozen=True)
+class TriMesh:
+    """Triangles of one gprim in object space, each remembering the face it came from."""
+
+    points: np.ndarray          # (V,3)
+    triangles: np.ndarray       # (T,3) indices into points
+    faces: np.ndarray           # (T,) source face index (for GeomSubset materials)
+    face_count: int
+    corner_normals: np.ndarray  # (T,3,3) or (0,3,3) when faceted
+    corner_uvs: np.ndarray      # (T,3,2) or (0,3,2)
+
+
+def _axis_frame(axis: str) -> np.ndarray:
+    """A rotation (det +1) taking +Z to the USD `axis` token's direction."""
+    m = np.eye(4)
+    if axis == "X":    # x->y, y->z, z->x
+        m[:3, :3] = [[0, 0, 1], [1, 0, 0], [0, 1, 0]]
+    elif axis == "Y":  # x->z, y->x, z->y
+        m[:3, :3] = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]
+    return m
+
+
+def _values(prim: Usd.Prim, time: Usd.TimeCode, *names: str) -> list[float]:
+    """The named float attributes at `time` (schema fallbacks when unauthored); NaN is an error."""
+    out = []
+    for name in names:
+        value = float(prim.GetAttribute(name).Get(time))
+        if not math.isfinite(value):
+            raise UsdLoadError.at(prim, f"{name} is not a finite number ({value})")
+        out.append(value)
+    return out
+
+
+def analytic(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> Analytic | None:
+    """The canonical shape of an analytic gprim, or None (with a warning) if it is degenerate."""
+    t = str(prim.GetTypeName())
+    path = str(prim.GetPath())
+    axis_attr = prim.GetAttribute("axis")  # absent on Sphere and Cube
+    axis = _axis_frame(str(axis_attr.Get(time))) if axis_attr else np.eye(4)
+    if t == "Sphere":
+        (r,) = _values(prim, time, "radius")
+        shape = Analytic(S.SPHERE, (r,), axis) if r > 0 else None
+    elif t == "Cube":
+        (size,) = _values(prim, time, "size")
+        shape = Analytic(S.BOX, (size / 2,) * 3, axis) if size > 0 else None
+    elif t in ("Cylinder", "Cone"):
+        r, h = _values(prim, time, "radius", "height")
+        shape = Analytic(S.FRUSTUM, (r, r if t == "Cylinder" else 0.0, h / 2), axis) if r > 0 and h > 0 else None
+    elif t == "Cylinder_1":
+        rt, rb, h = _values(prim, time, "radiusTop", "radiusBottom", "height")
+        ok = rt >= 0 and rb >= 0 and rt + rb > 0 and h > 0
+        shape = Analytic(S.FRUSTUM, (rb, rt, h / 2), axis) if ok else None
+    elif t in ("Capsule", "Capsule_1"):
+        if t == "Capsule":
+            r, h = _values(prim, time, "radius", "height")
+        else:
+            rt, rb, h = _values(prim, time, "radiusTop", "radiusBottom", "height")
+            r = 0.5 * (rt + rb)
+            if rt != rb:
+                report.note("Capsule_1 with unequal radiusTop/radiusBottom is drawn as a capsule of "
+                            "their mean radius", path)
+        shape = Analytic(S.CAPSULE, (r, h / 2), axis) if r > 0 and h >= 0 else None
+    else:
+        raise ValueError(f"{path}: {t} is not an analytic gprim")
+    if shape is None:
+        report.note(f"degenerate {t} (zero or negative size)", path, tail="skipped")
+    return shape
+
+
+# Plane: the (width, length) directions per axis (UsdGeom.Plane's attribute docs).
+_PLANE_AXES = {"X": (2, 1), "Y": (0, 2), "Z": (0, 1)}
+
+
+def plane(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> TriMesh | None:
+    """A UsdGeom.Plane as two triangles wound to face +axis (finite; drawn double-sided like all)."""
+    w, length = _values(prim, time, "width", "length")
+    if w <= 0 or length <= 0:
+        report.note("degenerate Plane (zero or negative size)", str(prim.GetPath()), tail="skipped")
+        return None
+    axis = str(prim.GetAttribute("axis").Get(time))
+    wi, li = _PLANE_AXES[axis]
+    points = np.zeros((4, 3))
+    points[:, wi] = np.array([-1, 1, 1, -1]) * w / 2
+    points[:, li] = np.array([-1, -1, 1, 1]) * length / 2
+    # width x length is +Z for axis Z but -X / -Y for axes X / Y: wind those the other way.
+    triangles = np.array([[0, 1, 2], [0, 2, 3]]) if axis == "Z" else np.array([[0, 2, 1], [0, 3, 2]])
+    return TriMesh(points, triangles, np.zeros(2, dtype=np.int64), 1, np.zeros((0, 3, 3)), np.zeros((0, 3, 2)))
+
+
+def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> TriMesh | None:
+    """A UsdGeom.Mesh as triangles with per-corner normals and uvs, or None if nothing drawable is left."""
+    m = UsdGeom.Mesh(prim)
+    path = str(prim.GetPath())
+    points = _array(m.GetPointsAttr().Get(time), np.float64, 3)
+    counts = _array(m.GetFaceVertexCountsAttr().Get(time), np.int64)
+    indices = _array(m.GetFaceVertexIndicesAttr().Get(time), np.int64)
+    if not np.all(np.isfinite(points)):
+        raise UsdLoadError.at(prim, "points contain NaN or infinity")
+    problem = _topology_problem(len(points), counts, indices)
+    if problem:
+        report.warn(f"mesh {path}: {problem}: skipped")
+        return None
+    if m.GetSubdivisionSchemeAttr().Get(time) != UsdGeom.Tokens.none:
+        report.note("subdivision surfaces are rendered as their control cage (subdivisionScheme is not applied)",
+                    path)
+    holes = _array(m.GetHoleIndicesAttr().Get(time), np.int64)
+    keep = counts >= 3
+    keep[holes[(holes >= 0) & (holes < len(counts))]] = False
+    if np.any(counts < 3):
+        report.warn(f"mesh {path}: {int(np.sum(counts < 3))} face(s) with fewer than 3 vertices skipped")
+    corners, faces = _triangulate(points, counts, indices, keep)
+    triangles = indices[corners]
+    valid = _has_area(points[triangles])
+    if not np.any(valid):
+        report.warn(f"mesh {path}: no triangle with a non-zero area ({len(counts)} faces): skipped")
+        return None
+    if not np.all(valid):
+        report.warn(f"mesh {path}: {int(np.sum(~valid))} zero-area triangle(s) dropped")
+        corners, faces, triangles = corners[valid], faces[valid], triangles[valid]
+    where = _Corners(corners, triangles, faces, len(points), len(counts), len(indices))
+    return TriMesh(points, triangles, faces, len(counts),
+                   _normals(prim, m, time, where, report), _uvs(prim, time, where, report))
+
+
+def _array(value, dtype, width: int | None = None) -> np.ndarray:
+    """A Vt array (or None when unauthored) as a numpy array, (N, width) if `width` is given."""
+    arr = np.asarray(value if value is not None else [], dtype=dtype)
+    return arr.reshape(-1, width) if width else arr.reshape(-1)
+
+
+def _topology_problem(point_count: int, counts: np.ndarray, indices: np.ndarray) -> str:
+    """Why the face lists cannot describe faces over `point_count` points, or ''."""
+    if np.any(counts < 0):
+        return "negative faceVertexCounts"
+    if counts.sum() != len(indices):
+        return f"faceVertexCounts add up to {counts.sum()} but there are {len(indices)} faceVertexIndices"
+    if indices.size and (indices.min() < 0 or indices.max() >= point_count):
+        return f"faceVertexIndices out of range for {point_count} points"
+    return ""
+
+
+def _triangulate(points, counts, indices, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles of the kept faces, as (T,3) face-vertex (corner) numbers and (T,) face numbers.
+
+    A fan from each face's first vertex, except for faces where some fan triangle
+    turns against the face's normal (the fan would fold over): those are
+    ear-clipped. The sum of a face's fan cross products is its Newell normal
+    (twice its vector area), exact for any simple polygon, planar or not.
+    """
+    starts = np.cumsum(counts) - counts
+    kept = np.flatnonzero(keep)
+    n_tri = counts[kept] - 2
+    faces = np.repeat(kept, n_tri)
+    first = np.repeat(starts[kept], n_tri)
+    k = np.arange(int(n_tri.sum())) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri) + 1
+    corners = np.stack([first, first + k, first + k + 1], axis=1)
+    if len(corners) == 0:
+        return corners, faces
+
+    p = points[indices[corners]]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normal = np.add.reduceat(cross, np.cumsum(n_tri) - n_tri)  # per kept face
+    turned = np.einsum("ij,ij->i", cross, np.repeat(normal, n_tri, axis=0)) < 0
+    folded = np.unique(np.repeat(np.arange(len(kept)), n_tri)[turned])
+    if folded.size == 0:
+        return corners, faces
+    clipped = []
+    for j in folded:
+        f = kept[j]
+        poly = points[indices[starts[f]:starts[f] + counts[f]]]
+        clipped.append(starts[f] + np.array(_ear_clip(_plane_coords(poly, normal[j]))))
+    rest = ~np.isin(faces, kept[folded])
+    corners = np.concatenate([corners[rest], *clipped])
+    faces = np.concatenate([faces[rest], *(np.full(len(c), kept[j]) for c, j in zip(clipped, folded))])
+    order = np.argsort(faces, kind="stable")
+    return corners[order], faces[order]
+
+
+def _plane_coords(poly: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """2-D coordinates of a polygon in the plane normal to `normal`, counter-clockwise about it."""
+    n = normal / np.linalg.norm(normal)
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    d = poly - poly[0]
+    return np.stack([d @ u, d @ v], axis=1)
+
+
+def _ear_clip(xy: np.ndarray) -> list[tuple[int, int, int]]:
+    """Triangulate a simple counter-clockwise polygon by ear clipping (O(n^2)); local vertex numbers.
+
+    If no ear can be found (a self-intersecting face) the remaining vertices are fanned.
+    """
+    remaining = list(range(len(xy)))
+    out = []
+
+    def cross(a, b, c):
+        return (xy[b, 0] - xy[a, 0]) * (xy[c, 1] - xy[a, 1]) - (xy[b, 1] - xy[a, 1]) * (xy[c, 0] - xy[a, 0])
+
+    while len(remaining) > 3:
+        n = len(remaining)
+        for i in range(n):
+            a, b, c = remaining[i - 1], remaining[i], remaining[(i + 1) % n]
+            if cross(a, b, c) <= 0:
+                continue  # reflex or flat corner: not an ear
+            others = (q for q in remaining if q not in (a, b, c))
+            if not any(cross(a, b, q) >= 0 and cross(b, c, q) >= 0 and cross(c, a, q) >= 0 for q in others):
+                out.append((a, b, c))
+                remaining.pop(i)
+                break
+        else:
+            out.extend((remaining[0], remaining[j], remaining[j + 1]) for j in range(1, len(remaining) - 1))
+            return out
+    out.append(tuple(remaining))
+    return out
+
+
+def _has_area(tri: np.ndarray) -> np.ndarray:
+    """(T,) whether each triangle (T,3,3) has a non-zero area relative to its longest edge."""
+    e0, e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], tri[:, 2] - tri[:, 1]
+    area2 = np.linalg.norm(np.cross(e0, e1), axis=1)
+    longest2 = np.max([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)], axis=0)
+    return area2 > _ZERO_AREA * longest2
+
+
+@dataclass(frozen=True)
+class _Corners:
+    """Where each triangle corner reads a primvar of each interpolation."""
+
+    corners: np.ndarray    # (T,3) face-vertex numbers (faceVarying)
+    triangles: np.ndarray  # (T,3) point numbers (vertex, varying)
+    faces: np.ndarray      # (T,) face numbers (uniform)
+    point_count: int
+    face_count: int
+    corner_count: int
+
+    def gather(self, values: np.ndarray, interpolation: str) -> np.ndarray | None:
+        """Per-corner values (T,3,k) of a primvar, or None if its size does not fit its interpolation."""
+        expected, index = {
+            UsdGeom.Tokens.constant: (1, np.zeros_like(self.triangles)),
+            UsdGeom.Tokens.uniform: (self.face_count, np.repeat(self.faces[:, None], 3, axis=1)),
+            UsdGeom.Tokens.vertex: (self.point_count, self.triangles),
+            UsdGeom.Tokens.varying: (self.point_count, self.triangles),
+            UsdGeom.Tokens.faceVarying: (self.corner_count, self.corners),
+        }.get(interpolation, (-1, None))
+        return values[index] if len(values) == expected else None
+
+
+def _authored_primvar(prim: Usd.Prim, name: str, time: Usd.TimeCode):
+    """(flattened values, interpolation) of an authored primvar, or None."""
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
+    if not pv or not pv.HasAuthoredValue():
+        return None
+    values = pv.ComputeFlattened(time)
+    return None if values is None else (np.asarray(values, dtype=np.float64), pv.GetInterpolation())
+
+
+def _normals(prim, m: UsdGeom.Mesh, time, where: _Corners, report: Report) -> np.ndarray:
+    """Unit per-corner normals (T,3,3) from primvars:normals or normals; (0,3,3) (faceted) if none."""
+    source = _authored_primvar(prim, "normals", time)
+    if source is None and m.GetNormalsAttr().HasAuthoredValue():
+        values = m.GetNormalsAttr().Get(time)
+        if values is not None:
+            source = (np.asarray(values, dtype=np.float64), m.GetNormalsInterpolation())
+    faceted = np.zeros((0, 3, 3))
+    if source is None:
+        return faceted
+    values, interpolation = source
+    if not np.all(np.isfinite(values)):
+        raise UsdLoadError.at(prim, "normals contain NaN or infinity")
+    normals = where.gather(values.reshape(-1, 3), interpolation)
+    if normals is None:
+        report.warn(f"mesh {prim.GetPath()}: {len(values)} normals do not fit interpolation "
+                    f"'{interpolation}': drawn faceted")
+        return faceted
+    length = np.linalg.norm(normals, axis=2, keepdims=True)
+    if np.any(length == 0):
+        report.warn(f"mesh {prim.GetPath()}: zero-length normals: drawn faceted")
+        return faceted
+    return normals / length
+
+
+def _uvs(prim, time, where: _Corners, report: Report) -> np.ndarray:
+    """Per-corner texture coordinates (T,3,2) from primvars:st, or (0,3,2)."""
+    source = _authored_primvar(prim, "st", time)
+    none = np.zeros((0, 3, 2))
+    if source is None:
+        return none
+    values, interpolation = source
+    if values.ndim != 2 or values.shape[1] != 2 or not np.all(np.isfinite(values)):
+        report.warn(f"mesh {prim.GetPath()}: primvars:st is not finite float2 data: ignored")
+        return none
+    uvs = where.gather(values, interpolation)
+    if uvs is None:
+        report.warn(f"mesh {prim.GetPath()}: {len(values)} st values do not fit interpolation "
+                    f"'{interpolation}': ignored")
+        return none
+    return uvs

@@ -1,0 +1,155 @@
+"""UsdLux lights -> the scene's lights (docs/shading.md, section Lights).
+
+Every light carries its emitted radiance
+
+    L = intensity * 2^exposure * color * (enableColorTemperature ? blackbody(colorTemperature) : 1)
+
+with every input read at the conversion's time (unauthored inputs take the
+schema's fallback, e.g. a DistantLight's intensity of 50000); `normalize` is
+copied and applied later by `tracer.light_terms`, with the light's size.
+
+- SphereLight: a point at the light's origin (treatAsPoint or not: in this
+  version every SphereLight is a point, its radius only sets its power);
+  radius = inputs:radius times the transform's scale (a non-uniform scale is
+  warned and its geometric mean used).
+- DistantLight: travels along the light's -Z axis in world; angle in radians.
+- Other light types are warned once per type and skipped; so are the UsdLux
+  features the shading contract does not honour (diffuse/specular multipliers,
+  shaping, shadow controls, light filters and linking) when a light authors them.
+- No supported light at all: the default distant light of docs/shading.md.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from functools import cache
+
+import numpy as np
+from pxr import Usd, UsdLux
+
+from tracer import scene as S
+from tracer.builder import SceneBuilder
+from usd_io.report import Report, UsdLoadError
+from usd_io.xforms import Transforms
+
+DEFAULT_LIGHT_NAME = "<default light>"
+# Light inputs the shading contract does not honour; warned when authored with another value.
+UNSUPPORTED_INPUTS = ("inputs:diffuse", "inputs:specular", "inputs:shaping:cone:angle",
+                      "inputs:shaping:cone:softness", "inputs:shaping:focus", "inputs:shaping:ies:file",
+                      "inputs:shadow:enable", "inputs:shadow:color", "inputs:shadow:distance",
+                      "inputs:shadow:falloff", "collection:lightLink:includeRoot",
+                      "collection:shadowLink:includeRoot")
+UNSUPPORTED_TARGETS = ("light:filters", "collection:lightLink:includes", "collection:lightLink:excludes",
+                       "collection:shadowLink:includes", "collection:shadowLink:excludes")
+_UNIFORM_SCALE_TOLERANCE = 1e-6
+
+
+def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
+               fade_distance: float, report: Report) -> None:
+    """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder."""
+    for prim in prims:
+        path = str(prim.GetPath())
+        if prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight):
+            _warn_unsupported_inputs(prim, time, report)
+        if prim.IsA(UsdLux.SphereLight):
+            world = transforms.world(prim)
+            scale = _uniform_scale(world, path, report)
+            radius = _finite(prim, UsdLux.SphereLight(prim).GetRadiusAttr(), time)
+            if radius < 0 or scale == 0:
+                report.note("SphereLight with a negative radius or zero scale", path, noun="light", tail="skipped")
+                continue
+            builder.point_light(world[:3, 3], radiance(prim, time), radius=radius * scale,
+                                normalize=bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time)),
+                                fade_distance=fade_distance, name=path)
+        elif prim.IsA(UsdLux.DistantLight):
+            direction = transforms.world(prim)[:3, :3] @ np.array([0.0, 0.0, -1.0])
+            if not np.linalg.norm(direction) > 0:
+                report.note("DistantLight with a zero-scale transform", path, noun="light", tail="skipped")
+                continue
+            angle = _finite(prim, UsdLux.DistantLight(prim).GetAngleAttr(), time)
+            builder.distant_light(direction, radiance(prim, time), angle=math.radians(angle),
+                                  normalize=bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time)),
+                                  fade_distance=fade_distance, name=path)
+        else:
+            report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+
+
+def add_default_light(camera: S.Camera, builder: SceneBuilder, fade_distance: float, report: Report,
+                      *, unsupported_only: bool) -> None:
+    """docs/shading.md's light for a stage without lights: E = pi along forward - up + right/2."""
+    direction = camera.forward - camera.up + 0.5 * camera.right
+    builder.distant_light(direction, (math.pi,) * 3, angle=0.0, normalize=False,
+                          fade_distance=fade_distance, name=DEFAULT_LIGHT_NAME)
+    report.warn(f"no {'supported ' if unsupported_only else ''}lights in the stage: using a default distant "
+                "light (irradiance pi) travelling along the camera's forward - up + right/2")
+
+
+def radiance(prim: Usd.Prim, time: Usd.TimeCode) -> np.ndarray:
+    """L = intensity * 2^exposure * color * blackbody (when enabled), linear Rec.709."""
+    light = UsdLux.LightAPI(prim)
+    intensity = _finite(prim, light.GetIntensityAttr(), time)
+    exposure = _finite(prim, light.GetExposureAttr(), time)
+    colour = np.array(light.GetColorAttr().Get(time), dtype=np.float64)
+    if not np.all(np.isfinite(colour)):
+        raise UsdLoadError.at(prim, "inputs:color is not finite")
+    out = intensity * 2.0 ** exposure * colour
+    if light.GetEnableColorTemperatureAttr().Get(time):
+        out = out * blackbody(_finite(prim, light.GetColorTemperatureAttr(), time))
+    return out
+
+
+@cache
+def blackbody(kelvin: float) -> np.ndarray:
+    """Linear Rec.709 colour of a blackbody at `kelvin`, normalised to luminance Y = 1.
+
+    Planck's law (colour-science) integrated against the CIE 1931 2-degree
+    observer, then XYZ -> Rec.709 without chromatic adaptation. Colours outside
+    the Rec.709 gamut (below about 1900 K) have their negative components
+    clipped to 0, as UsdLux.BlackbodyTemperatureAsRgb does.
+    """
+    import numba  # noqa: F401  (the project imports numba before colour)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*Matplotlib.*")
+        import colour
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    xyz = colour.sd_blackbody(float(kelvin), cmfs.shape).values @ cmfs.values
+    rgb = colour.XYZ_to_RGB(xyz / xyz[1], colour.RGB_COLOURSPACES["sRGB"], apply_cctf_encoding=False)
+    out = np.maximum(np.asarray(rgb, dtype=np.float64), 0.0)
+    out.flags.writeable = False
+    return out
+
+
+def _finite(prim: Usd.Prim, attr: Usd.Attribute, time: Usd.TimeCode) -> float:
+    value = float(attr.Get(time))
+    if not math.isfinite(value):
+        raise UsdLoadError.at(prim, f"{attr.GetName()} is not a finite number")
+    return value
+
+
+def _uniform_scale(world: np.ndarray, path: str, report: Report) -> float:
+    """The transform's scale factor; the geometric mean (warned) if it is not uniform."""
+    s = np.linalg.svd(world[:3, :3], compute_uv=False)
+    if s[0] - s[-1] > _UNIFORM_SCALE_TOLERANCE * s[0]:
+        report.note("SphereLight under a non-uniform scale: radius scaled by the geometric mean", path,
+                    noun="light")
+    return float(np.prod(s) ** (1.0 / 3.0))
+
+
+def _light_type(prim: Usd.Prim) -> str:
+    for api in ("MeshLightAPI", "VolumeLightAPI"):
+        if prim.HasAPI(getattr(UsdLux, api)):
+            return f"{prim.GetTypeName()} with {api}"
+    return str(prim.GetTypeName()) or "typeless prim with LightAPI"
+
+
+def _warn_unsupported_inputs(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> None:
+    definition = prim.GetPrimDefinition()
+    for name in UNSUPPORTED_INPUTS:
+        attr = prim.GetAttribute(name)
+        if attr and attr.HasAuthoredValue() and attr.Get(time) != definition.GetAttributeFallbackValue(name):
+            report.note(f"light {name} is not supported (ignored)", str(prim.GetPath()), noun="light")
+    for name in UNSUPPORTED_TARGETS:
+        rel = prim.GetRelationship(name)
+        if rel and rel.GetTargets():
+            report.note(f"light {name} is not supported (ignored)", str(prim.GetPath()), noun="light")

@@ -1,0 +1,160 @@
+"""Material bindings -> rows of the scene's material table (UsdPreviewSurface inputs).
+
+A gprim's material is `ComputeBoundMaterial` (purpose `full`, falling back to
+all-purpose bindings; collection bindings and binding strength resolved by USD),
+its surface the shader `ComputeSurfaceSource` finds. GeomSubsets of family
+`materialBind` give per-face materials. Rows are deduplicated: one per bound
+Material (a Material inside a scene-graph instance counts once, by its path in
+the prototype), one per distinct displayColor/displayOpacity, one `<default>`.
+
+Values: an authored input is read at the conversion's time (through connections
+to material interface inputs); an unauthored one takes the fallback the Sdr
+registry gives for UsdPreviewSurface, as does an input connected to another
+shader (textures are not supported yet: warned). A prim without a material uses
+its (possibly inherited) primvars:displayColor / displayOpacity, else the
+UsdPreviewSurface fallbacks (0.18 grey). Inputs the shading contract does not
+honour are warned when a material authors a value other than the fallback.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+from pxr import Sdr, Usd, UsdGeom, UsdShade
+
+from tracer.builder import SceneBuilder
+from usd_io.report import Report, UsdLoadError
+
+# UsdPreviewSurface input -> SceneBuilder.material keyword.
+INPUTS = {"diffuseColor": "diffuse", "specularColor": "specular", "useSpecularWorkflow": "use_specular_workflow",
+          "metallic": "metallic", "roughness": "roughness", "opacity": "opacity", "ior": "ior",
+          "emissiveColor": "emissive"}
+# Inputs docs/shading.md does not honour: warned when authored with an effect.
+UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion",
+                      "opacityThreshold", "opacityMode")
+DEFAULT_NAME = "<default>"
+
+
+@cache
+def preview_fallback(name: str):
+    """The Sdr registry's fallback for a UsdPreviewSurface input."""
+    node = Sdr.Registry().GetShaderNodeByIdentifier("UsdPreviewSurface")
+    return node.GetShaderInput(name).GetDefaultValue()
+
+
+class MaterialTable:
+    """Assigns material rows to prims, adding each distinct material to the builder once."""
+
+    def __init__(self, builder: SceneBuilder, time: Usd.TimeCode, report: Report):
+        self._builder, self._time, self._report = builder, time, report
+        self._rows: dict = {}
+
+    def for_prim(self, prim: Usd.Prim) -> int:
+        """The row of the material bound to `prim`, or of its display colour, or `<default>`."""
+        material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.full)
+        return self._material(material) if material else self._display(prim)
+
+    def for_faces(self, prim: Usd.Prim, face_count: int) -> np.ndarray:
+        """(F,) material rows per face of a mesh: GeomSubset bindings over the prim's own."""
+        rows = np.full(face_count, self.for_prim(prim), dtype=np.int32)
+        for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
+            if subset.GetElementTypeAttr().Get() != UsdGeom.Tokens.face:
+                continue
+            faces = np.asarray(subset.GetIndicesAttr().Get(self._time) or [], dtype=np.int64)
+            inside = (faces >= 0) & (faces < face_count)
+            if not np.all(inside):
+                self._report.note("GeomSubset indices out of range (ignored)", str(subset.GetPath()),
+                                  noun="subset")
+            rows[faces[inside]] = self.for_prim(subset.GetPrim())
+        return rows
+
+    # -- rows -------------------------------------------------------------
+    def _row(self, key, name: str, values: dict) -> int:
+        if key not in self._rows:
+            self._rows[key] = self._builder.material(name, **values)
+        return self._rows[key]
+
+    def _default(self) -> int:
+        return self._row(DEFAULT_NAME, DEFAULT_NAME, _preview_values(preview_fallback))
+
+    def _material(self, material: UsdShade.Material) -> int:
+        prim = material.GetPrim()
+        path = str(prim.GetPath())
+        key = ("material", str(prim.GetPrimInPrototype().GetPath()) if prim.IsInstanceProxy() else path)
+        if key in self._rows:
+            return self._rows[key]
+        shader, _, _ = material.ComputeSurfaceSource()
+        if not shader or shader.GetShaderId() != "UsdPreviewSurface":
+            what = f"shader {shader.GetShaderId() or shader.GetPath()}" if shader else "no surface shader"
+            self._report.note(f"material with {what} (only UsdPreviewSurface is supported): drawn with "
+                              "the default material", path, noun="material")
+            self._rows[key] = self._default()
+            return self._rows[key]
+        for name in UNSUPPORTED_INPUTS:
+            value, driven = self._resolve(shader, name)
+            if driven or (value is not None and value != preview_fallback(name)):
+                self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
+                                  noun="material")
+        return self._row(key, path, _preview_values(lambda name: self._input(shader, name, path)))
+
+    def _resolve(self, shader: UsdShade.Shader, name: str):
+        """(value at the conversion's time or None if unauthored, whether another shader drives the input).
+
+        Connections to material interface inputs are followed (GetValueProducingAttributes).
+        """
+        inp = shader.GetInput(name)
+        sources = inp.GetValueProducingAttributes() if inp else []
+        if not sources:
+            return None, False
+        if UsdShade.Utils.GetType(sources[0].GetName()) == UsdShade.AttributeType.Output:
+            return None, True
+        value = sources[0].Get(self._time)
+        if value is not None and not isinstance(value, str) and not np.all(np.isfinite(np.asarray(value, float))):
+            raise UsdLoadError.at(shader.GetPrim(), f"input {name} is not finite ({value})")
+        return value, False
+
+    def _input(self, shader: UsdShade.Shader, name: str, material_path: str):
+        """An honoured input's value, or its Sdr fallback when unauthored or driven by a shader (warned)."""
+        value, driven = self._resolve(shader, name)
+        if driven:
+            self._report.note(f"UsdPreviewSurface input {name} is connected to a shader (textures are not "
+                              "supported yet): its fallback is used", material_path, noun="material")
+        return preview_fallback(name) if value is None else value
+
+    def _display(self, prim: Usd.Prim) -> int:
+        colour = self._display_primvar(prim, "displayColor")
+        opacity = self._display_primvar(prim, "displayOpacity")
+        if colour is None and opacity is None:
+            return self._default()
+        values = _preview_values(preview_fallback)
+        if colour is not None:
+            values["diffuse"] = tuple(float(c) for c in colour)
+        if opacity is not None:
+            values["opacity"] = float(opacity[0])
+        key = ("display", values["diffuse"], values["opacity"])
+        name = "<displayColor ({:.4g}, {:.4g}, {:.4g})".format(*values["diffuse"])
+        name += (f" displayOpacity {values['opacity']:.4g}>" if opacity is not None else ">")
+        return self._row(key, name, values)
+
+    def _display_primvar(self, prim: Usd.Prim, name: str) -> np.ndarray | None:
+        """A display primvar (found with inheritance) as one value; a varying one gives its mean."""
+        primvar = UsdGeom.PrimvarsAPI(prim).FindPrimvarWithInheritance(name)
+        value = primvar.ComputeFlattened(self._time) if primvar else None
+        if value is None or len(value) == 0:
+            return None
+        values = np.asarray(value, dtype=np.float64).reshape(len(value), -1)
+        if not np.all(np.isfinite(values)):
+            raise UsdLoadError.at(prim, f"primvars:{name} is not finite")
+        if np.any(values != values[0]):
+            self._report.note(f"primvars:{name} varies over the prim (drawn with its mean)", str(prim.GetPath()))
+        return values.mean(axis=0)
+
+
+def _preview_values(read) -> dict:
+    """SceneBuilder.material keywords from `read(input name)` for every honoured input."""
+    values = {key: read(name) for name, key in INPUTS.items()}
+    out = {key: (tuple(float(c) for c in v) if key in ("diffuse", "specular", "emissive") else float(v))
+           for key, v in values.items()}
+    out["use_specular_workflow"] = bool(values["use_specular_workflow"])
+    return out

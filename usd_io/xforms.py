@@ -1,0 +1,49 @@
+"""World transforms at the conversion's time code, as column-vector numpy matrices.
+
+USD's Gf matrices are row-vector (p' = p M, translation in the last row); the
+scene's are column-vector (p' = M p), so every matrix crossing over is
+transposed here and nowhere else. A transform with NaN or infinity is an
+error naming the prim: nothing sensible can be drawn from it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pxr import Gf, Usd, UsdGeom
+
+from usd_io.report import UsdLoadError
+
+
+def to_column(matrix: Gf.Matrix4d) -> np.ndarray:
+    """A Gf (row-vector) 4x4 matrix as a column-vector numpy matrix."""
+    return np.array(matrix, dtype=np.float64).T
+
+
+def to_row(m: np.ndarray) -> Gf.Matrix4d:
+    """A column-vector numpy matrix as a Gf (row-vector) matrix."""
+    return Gf.Matrix4d(np.asarray(m, dtype=np.float64).T.tolist())
+
+
+def invertible(m: np.ndarray) -> bool:
+    """Whether a column-vector affine matrix can be inverted safely (no zero scale)."""
+    linear = m[:3, :3]
+    scale = np.abs(linear).max()
+    return bool(scale > 0 and abs(np.linalg.det(linear)) > 1e-12 * scale ** 3)
+
+
+class Transforms:
+    """Local-to-world transforms of prims, cached for one time code (`UsdGeom.XformCache`)."""
+
+    def __init__(self, time: Usd.TimeCode):
+        self._cache = UsdGeom.XformCache(time)
+
+    def world(self, prim: Usd.Prim) -> np.ndarray:
+        """The prim's local-to-world matrix (its own xformOps included, `!resetXformStack!` honoured)."""
+        return checked(prim, to_column(self._cache.GetLocalToWorldTransform(prim)), "transform")
+
+
+def checked(prim: Usd.Prim, m: np.ndarray, what: str) -> np.ndarray:
+    """`m` itself, or a UsdLoadError naming `prim` if it holds NaN or infinity."""
+    if not np.all(np.isfinite(m)):
+        raise UsdLoadError.at(prim, f"the {what} contains NaN or infinity")
+    return m
