@@ -51,27 +51,48 @@ def encode_display(rgb: np.ndarray) -> np.ndarray:
 def write_image(path: str | os.PathLike, rgb: np.ndarray, metadata: dict | None = None,
                 half: bool = True) -> Path:
     """Write a linear image; the format follows the extension. Atomic: no partial file on failure."""
-    path = Path(path)
-    ext = path.suffix.lower()
-    if ext not in DISPLAY_FORMATS | LINEAR_FORMATS:
-        raise ImageError(f"{path}: unsupported image format {ext!r} (use .exr, .png, .jpg or .tif)")
-    if not path.parent.is_dir():
-        raise ImageError(f"{path}: output directory {path.parent} does not exist")
-    if ext in LINEAR_FORMATS:
+    path = _check_target(path)
+    if path.suffix.lower() in LINEAR_FORMATS:
         buf = _to_buffer(rgb)
-        spec_format = oiio.HALF if (half and ext == ".exr") else oiio.FLOAT
+        fmt = oiio.HALF if (half and path.suffix.lower() == ".exr") else oiio.FLOAT
         colourspace = LINEAR
     else:
         buf = _to_buffer(encode_display(rgb))
-        spec_format = oiio.UINT8
+        fmt = oiio.UINT8
         colourspace = SRGB
+    return _write_atomic(buf, path, fmt, colourspace, metadata)
+
+
+def write_display(path: str | os.PathLike, rgb8: np.ndarray) -> Path:
+    """Write an already display-encoded uint8 (H,W,3) picture (a heatmap, a strip) as PNG/JPEG."""
+    path = _check_target(path)
+    if path.suffix.lower() not in DISPLAY_FORMATS:
+        raise ImageError(f"{path}: a display picture needs a display format (.png, .jpg)")
+    rgb8 = np.ascontiguousarray(rgb8, dtype=np.uint8)
+    h, w, c = rgb8.shape
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, c, oiio.UINT8))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, c), rgb8)
+    return _write_atomic(buf, path, oiio.UINT8, SRGB, None)
+
+
+def _check_target(path) -> Path:
+    path = Path(path)
+    if path.suffix.lower() not in DISPLAY_FORMATS | LINEAR_FORMATS:
+        raise ImageError(f"{path}: unsupported image format {path.suffix!r} (use .exr, .png, .jpg or .tif)")
+    if not path.parent.is_dir():
+        raise ImageError(f"{path}: output directory {path.parent} does not exist")
+    return path
+
+
+def _write_atomic(buf: oiio.ImageBuf, path: Path, fmt, colourspace: str, metadata: dict | None) -> Path:
+    """Write `buf` to a temporary file beside `path`, then rename it into place."""
     buf.specmod().attribute("oiio:ColorSpace", colourspace)
     for key, value in (metadata or {}).items():
         buf.specmod().attribute(key, value)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=ext, dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
-        buf.set_write_format(spec_format)
+        buf.set_write_format(fmt)
         if not buf.write(tmp):
             raise ImageError(f"{path}: {buf.geterror() or 'write failed'}")
         os.replace(tmp, path)

@@ -69,9 +69,11 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         if obj < 0:
             continue   # background is black
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
-        # double-sided: face both normals toward the incoming ray
+        # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
+        # interpolated normal itself, so a smooth normal can disagree with the geometric side)
         if gx * dx + gy * dy + gz * dz > 0.0:
             gx, gy, gz = -gx, -gy, -gz
+        if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
         lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err)

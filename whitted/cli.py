@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -105,6 +106,37 @@ def build_parser() -> argparse.ArgumentParser:
                    help="renderer: Whitted's own tracer, or POV-Ray on the exported SDL (default whitted)")
     r.add_argument("--timeout", type=_positive(float), default=3600.0,
                    help="seconds before a POV-Ray render is killed (default 3600)")
+
+    c = sub.add_parser("compare", help="render a scene with Whitted and POV-Ray and compare them",
+                       description="Render one scene with both engines, print the comparison statistics and "
+                                   "PASS/WARN/FAIL against the cross-renderer gates (the scene's entry in the "
+                                   "manifest beside it, else the defaults), and write a strip picture: "
+                                   "Whitted | POV-Ray | Delta E 2000 heatmap (0-10) | HDR-FLIP map (0-1). "
+                                   "Exit 0 PASS or WARN, 1 FAIL.")
+    c.add_argument("scene", help="the USD stage")
+    c.add_argument("-o", "--output", help="strip picture (default: STEM.compare.png in the current directory)")
+    c.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), help="resolution (default 320 240)")
+    c.add_argument("--spp", type=_spp, help="samples per pixel (default 16)")
+    c.add_argument("--max-depth", type=_non_negative_int, help="bounces after the camera hit (default 5)")
+    c.add_argument("--camera", metavar="PATH", help="camera prim path")
+    c.add_argument("--frame", type=float, help="time code")
+    c.add_argument("--manifest", help="manifest to take the scene's gates from (default: the one beside it)")
+    c.add_argument("-v", "--verbose", action="store_true", help="print every statistic")
+    c.add_argument("-q", "--quiet", action="store_true", help="print only the verdict")
+
+    g = sub.add_parser("regress", help="run the cross-renderer regression suite and write a report",
+                       description="Render every scene of a manifest with Whitted and POV-Ray, gate each "
+                                   "against POV-Ray (cross tier) and against its stored baseline (self tier), "
+                                   "and write summary.json, junit.xml and index.html into --report. "
+                                   "Exit 0 when nothing fails, 1 when any scene fails.")
+    g.add_argument("scenes", nargs="?", default="scenes", help="scenes directory or manifest (default scenes)")
+    g.add_argument("--report", required=True, metavar="DIR", help="report directory (created)")
+    g.add_argument("-j", "--jobs", type=_positive(int), default=1, help="scenes rendered at once (default 1)")
+    g.add_argument("--only", action="append", metavar="NAME", help="run only this scene (repeatable)")
+    g.add_argument("--update-baselines", action="store_true",
+                   help="rewrite the self-regression baselines with this run's Whitted renders and say which changed")
+    g.add_argument("-q", "--quiet", action="store_true", help="print only the totals")
+    g.set_defaults(verbose=False)
 
     e = sub.add_parser("export", help="write a USD stage as POV-Ray 3.7 SDL",
                        description="Write one frame of a USD stage as a self-contained POV-Ray 3.7 scene file. "
@@ -243,11 +275,81 @@ def cmd_export(args, report: Reporter) -> int:
     return EXIT_OK
 
 
+def cmd_compare(args, report: Reporter) -> int:
+    from ci import heatmap
+    from ci.gates import FAIL
+    from ci.manifest import DEFAULT_GATES, DEFAULT_SETTINGS, SceneCase, load_manifest
+    from ci.suite import DE_SCALE, FLIP_SCALE, render_both, tier_result
+    from tracer.image import write_display
+    scene = Path(args.scene)
+    out = Path(args.output) if args.output else Path(f"{scene.stem}.compare.png")
+    _check_output(out, {".png", ".jpg", ".jpeg"})
+    case = None
+    manifest = Path(args.manifest) if args.manifest else scene.parent / "manifest.toml"
+    if manifest.is_file():
+        case = next((c for c in load_manifest(manifest) if c.path == scene.resolve()), None)
+    if case is None:
+        if args.manifest:
+            raise UsageError(f"{scene} is not in {manifest}")
+        case = SceneCase(name=scene.stem, path=scene, description="", effects=(),
+                         settings=dict(DEFAULT_SETTINGS), gates={t: dict(g) for t, g in DEFAULT_GATES.items()})
+    overrides = {k: v for k, v in (("spp", args.spp), ("max_depth", args.max_depth),
+                                   ("camera", args.camera), ("frame", args.frame)) if v is not None}
+    if args.res:
+        overrides.update(width=args.res[0], height=args.res[1])
+    r = render_both(case, **overrides)
+    for w in r.warnings:
+        report.warn(w)
+    if r.povray is None:
+        for p in r.problems:
+            report.error(p)
+        return EXIT_FAILED
+    entry, cmp = tier_result(r.povray, r.whitted, case.gates["cross"], r.problems)
+    st = entry["stats"]
+    keys = list(st) if args.verbose else ["mean", "median", "p95", "p99", "max", "over_1", "over_2_3", "over_5",
+                                          "over_10", "solid_5", "solid_10", "flip_mean"]
+    for k in keys:
+        v = st.get(k)
+        report.info(f"  {k:>12}: {'-' if v is None else f'{v:.5g}'}")
+    t = r.times
+    pov_t = t.get("povray_trace")
+    report.info(f"  Whitted trace {t['whitted_trace']:.2f}s, POV-Ray trace "
+                f"{'-' if pov_t is None else f'{pov_t:.2f}s'}{' (cached)' if t.get('povray_cached') else ''}")
+    for line in entry["broken"] + entry["warned"]:
+        report.info(f"  {line}")
+    panels = [heatmap.encode_srgb(r.whitted), heatmap.encode_srgb(r.povray),
+              heatmap.heatmap(cmp.de2000, DE_SCALE, "inferno"), heatmap.heatmap(cmp.flip, FLIP_SCALE, "magma")]
+    write_display(out, heatmap.strip(panels, ["Whitted", "POV-Ray", "Delta E 0-10", "FLIP 0-1"]))
+    print(f"{entry['status']} {scene}  (strip: {out})")
+    return EXIT_FAILED if entry["status"] == FAIL else EXIT_OK
+
+
+def cmd_regress(args, report: Reporter) -> int:
+    from ci.regress import exit_status, run_suite
+    from ci.report import write_report
+    report_dir = Path(args.report)
+    if not report_dir.parent.is_dir():
+        raise UsageError(f"{report_dir}: parent directory {report_dir.parent} does not exist")
+    command = "whitted " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "whitted regress"
+    try:
+        summary = run_suite(args.scenes, report_dir, jobs=args.jobs, only=args.only,
+                            update_baselines=args.update_baselines, command=command,
+                            progress=(lambda s: None) if args.quiet else report.info)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    paths = write_report(summary, report_dir)
+    t = summary["totals"]
+    print(f"{t['PASS']} passed, {t['FAIL']} failed, {t['WARN']} warned in {t['seconds']:.0f}s; "
+          f"report: {paths['html']}")
+    return exit_status(summary)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     report = Reporter(args.quiet, args.verbose)
-    command = {"render": cmd_render, "export": cmd_export}[args.command]
+    command = {"render": cmd_render, "export": cmd_export, "compare": cmd_compare,
+               "regress": cmd_regress}[args.command]
     try:
         return command(args, report)
     except UsageError as exc:
@@ -256,18 +358,24 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         report.error("interrupted")
         return EXIT_INTERRUPTED
-    except Exception as exc:  # every failure becomes one message and exit 1
-        if _is_known_failure(exc):
+    except Exception as exc:
+        from ci.manifest import ManifestError
+        if isinstance(exc, ManifestError):
+            report.error(str(exc))
+            return EXIT_USAGE
+        if isinstance(exc, _known_failures()):
             report.error(str(exc))
             return EXIT_FAILED
         raise
 
 
-def _is_known_failure(exc: Exception) -> bool:
-    """Errors the packages raise for bad input (each carries its own clear message)."""
-    names = {cls.__name__ for cls in type(exc).__mro__}
-    return bool(names & {"UsdLoadError", "SceneError", "ImageError", "PovrayError", "PovrayNotFound",
-                         "PovrayParseError", "PovrayTimeout", "PovrayFailed"})
+def _known_failures() -> tuple[type, ...]:
+    """Errors the packages raise for bad input; each carries its own message naming the file or prim."""
+    from pov_export.povray import PovrayError
+    from tracer.image import ImageError
+    from tracer.scene import SceneError
+    from usd_io import UsdLoadError
+    return (UsdLoadError, SceneError, ImageError, PovrayError)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,104 @@
+"""Material rows -> ``#declare``d POV-Ray textures and interiors (docs/shading.md, SDL columns).
+
+Every number comes from `tracer.material_terms`, so POV-Ray shades with exactly
+the coefficients the tracer uses. What POV-Ray computes with them (3.7
+``Trace::ComputeLightedTexture``), per texture layer with pigment colour P,
+transmit t, accumulated filter f of the layers above (1 for the top layer):
+
+    f * [ (1-t) (P*emission + diffuse P C (N.L)) + specular (N.H)^(1/roughness) C ]
+    + reflection weight * reflected ray           (not scaled by f)
+    + f * t * (1 - reflection weight, with conserve_energy) * transmitted ray
+
+A single layer with P = rho, t = 1 - opacity, diffuse 1 is the contract; emission
+is written as e/rho per channel, because POV-Ray multiplies it by the pigment.
+Where a channel has rho = 0 but e > 0 that division is impossible, and the
+material becomes two layers (`_layered_texture`), which the contract allows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pov_export.literals import num, rgb, vec
+from pov_export.names import NameTable, comment
+from tracer.material_terms import MaterialTerms, material_terms
+from tracer.scene import Scene
+
+
+@dataclass(frozen=True)
+class MaterialRef:
+    """How objects refer to one declared material."""
+
+    texture: str             # identifier of the declared texture
+    interior: str | None     # identifier of the declared interior (transparent materials only)
+    ior: float
+
+    def object_modifiers(self) -> str:
+        """``texture { T } [interior { I }]`` for an object that uses this material."""
+        text = f"texture {{ {self.texture} }}"
+        return text + (f" interior {{ {self.interior} }}" if self.interior else "")
+
+
+def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[MaterialRef]]:
+    """SDL declaring every material of the scene, and one `MaterialRef` per material row."""
+    terms = material_terms(scene.materials)
+    blocks, refs = [], []
+    for i, source in enumerate(scene.materials.names):
+        tex = names.identifier("T", source)
+        interior = names.identifier("I", source) if terms.transparent[i] else None
+        lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i)};"]
+        if interior:
+            lines.append(f"#declare {interior} = interior {{ ior {num(terms.ior[i])} }};")
+        blocks.append("\n".join(lines))
+        refs.append(MaterialRef(tex, interior, float(terms.ior[i])))
+    return "\n\n".join(blocks), refs
+
+
+def needs_layers(terms: MaterialTerms, i: int) -> bool:
+    """True when emission cannot ride on the pigment: some channel emits with rho = 0 (and opacity > 0)."""
+    return bool(terms.opacity[i] > 0 and np.any((terms.emission[i] > 0) & (terms.albedo[i] <= 0)))
+
+
+def _texture(terms: MaterialTerms, i: int) -> str:
+    return _layered_texture(terms, i) if needs_layers(terms, i) else _single_texture(terms, i)
+
+
+def _single_texture(terms: MaterialTerms, i: int) -> str:
+    rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
+    emission = np.divide(e, rho, out=np.zeros(3), where=rho > 0) if op > 0 else np.zeros(3)
+    finish = _finish(terms, i, diffuse=1.0, highlight_scale=1.0, emission=emission)
+    return f"texture {{ pigment {{ rgbt {vec([*rho, 1.0 - op])} }} {finish} }}"
+
+
+def _layered_texture(terms: MaterialTerms, i: int) -> str:
+    """Two layers for emission with rho = 0 somewhere (opacity > 0).
+
+    Top layer: pigment rgbt <2e, t> with t = 1 - opacity/2, finish emission 1,
+    nothing else: it adds (1-t) 2e = opacity e, and lets t through.
+    Bottom layer, seen through t: transmit (1-opacity)/t (so the total is 1-opacity),
+    hence its own opacity is (opacity/2)/t; diffuse 2 and specular ks/t restore
+    opacity*rho and ks. Its reflection is not scaled by the layer above.
+    """
+    rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
+    t = 1.0 - 0.5 * op
+    top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
+    finish = _finish(terms, i, diffuse=2.0, highlight_scale=1.0 / t, emission=np.zeros(3))
+    bottom = f"texture {{ pigment {{ rgbt {vec([*rho, (1.0 - op) / t])} }} {finish} }}"
+    return f"{bottom}\n  {top}"  # POV-Ray stacks later textures on top of earlier ones
+
+
+def _finish(terms: MaterialTerms, i: int, *, diffuse: float, highlight_scale: float, emission) -> str:
+    parts = [f"diffuse {num(diffuse)}"]
+    ks = float(terms.highlight[i]) * highlight_scale
+    if ks > 0:
+        parts.append(f"specular {num(ks)} roughness {num(1.0 / float(terms.exponent[i]))}")
+    if np.any(emission > 0):
+        parts.append(f"emission {rgb(emission)}")
+    g = float(terms.gloss[i])
+    if g > 0 and terms.transparent[i]:
+        parts.append(f"reflection {{ 0, {num(g)} fresnel on }} conserve_energy")
+    elif g > 0 and np.any(np.maximum(terms.f0[i], terms.f90[i]) > 0):
+        parts.append(f"reflection {{ {rgb(g * terms.f0[i])}, {rgb(g * terms.f90[i])} falloff 5 }}")
+    return "finish { " + " ".join(parts) + " }"

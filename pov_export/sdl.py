@@ -1,0 +1,137 @@
+"""A `tracer.scene.Scene` as one POV-Ray 3.7 SDL file (docs/pov_mapping.md has the field-by-field table).
+
+`scene_to_sdl` is deterministic (same scene, same bytes) and writes only the
+directives in `OWN_DIRECTIVES`; every outside name reaches the file through
+`pov_export.names`. `export_warnings` lists what the SDL cannot carry.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from pov_export.bounds import scene_bounds
+from pov_export.camera import camera_sdl
+from pov_export.checks import scene_warnings
+from pov_export.lights import lights_sdl
+from pov_export.materials import declare_materials
+from pov_export.meshes import meshes_sdl
+from pov_export.names import NameTable, comment
+from pov_export.shapes import shapes_sdl
+from tracer.scene import Scene
+
+#: The only directives the writer emits; anything else in an SDL file did not come from us.
+OWN_DIRECTIVES = ("version", "declare", "default")
+
+PREAMBLE = """#version 3.7;
+global_settings {{ assumed_gamma 1.0 max_trace_level {trace_level} adc_bailout 0 ambient_light rgb 0 }}
+#default {{ finish {{ ambient 0 emission 0 diffuse 1 specular 0 phong 0 reflection 0 }} }}
+background {{ rgb 0 }}"""
+
+
+def _generator() -> str:
+    try:
+        from importlib.metadata import version
+        return f"whitted {version('whitted')} pov_export"
+    except Exception:  # not installed as a distribution
+        return "whitted pov_export"
+
+
+def _header(scene: Scene, source_note: str) -> str:
+    s = scene.settings
+    frame = "Default" if scene.frame is None else repr(float(scene.frame))
+    lines = [
+        f"generator: {_generator()}",
+        f"source: {scene.source or '(built in Python)'}",
+        f"frame: {frame}",
+        f"resolution: {s.width}x{s.height}, spp {s.spp} ({s.samples_per_axis}x{s.samples_per_axis}), "
+        f"max depth {s.max_depth} (max_trace_level {s.max_depth + 1})",
+    ]
+    lines += [f"note: {line}" for line in source_note.splitlines() if line.strip()]
+    return "\n".join(f"// {comment(line)}" for line in lines)
+
+
+def scene_to_sdl(scene: Scene, *, source_note: str = "") -> str:
+    """The whole scene as SDL text (see the module docstring)."""
+    names = NameTable()
+    materials_text, materials = declare_materials(scene, names)
+    prototypes, instances = meshes_sdl(scene, names, materials)
+    sections = [
+        _header(scene, source_note),
+        PREAMBLE.format(trace_level=scene.settings.max_depth + 1),
+        camera_sdl(scene.camera),
+        lights_sdl(scene, scene_bounds(scene)),
+        materials_text,
+        prototypes,
+        shapes_sdl(scene, materials),
+        instances,
+    ]
+    return "\n\n".join(s for s in sections if s) + "\n"
+
+
+def export_warnings(scene: Scene) -> list[str]:
+    """Everything of `scene` the POV-Ray SDL cannot express, each naming its source path."""
+    _, materials = declare_materials(scene, NameTable())
+    return scene_warnings(scene, materials)
+
+
+def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
+    """Write the SDL to `path` atomically (temporary file in the same directory, then rename)."""
+    return write_text_atomic(path, scene_to_sdl(scene, source_note=source_note))
+
+
+def write_text_atomic(path, text: str) -> Path:
+    """Write `text` to `path` so that readers see the old file or the whole new one, never a part."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+_STRING = r'"(?:[^"\\\n]|\\.)*"'
+_LINE_COMMENT = r"//[^\n]*"
+
+
+def _strip_comments_and_strings(text: str) -> str:
+    """SDL with comments (block comments nest in POV-Ray) and string literals blanked out."""
+    outer = re.compile(rf"{_LINE_COMMENT}|{_STRING}|/\*")
+    inner = re.compile(r"/\*|\*/")
+    out, depth, i = [], 0, 0
+    while i < len(text):
+        if depth == 0:
+            m = outer.search(text, i)
+            if m is None:
+                out.append(text[i:])
+                break
+            out.append(text[i:m.start()])
+            if m.group() == "/*":
+                depth = 1
+            else:
+                out.append(" ")
+        else:
+            m = inner.search(text, i)
+            if m is None:
+                break  # unterminated block comment: the rest is comment
+            depth += 1 if m.group() == "/*" else -1
+            if depth == 0:
+                out.append(" ")
+        i = m.end()
+    return "".join(out)
+
+
+def directives(text: str) -> list[str]:
+    """The directive names (``version``, ``include``, ``fopen``...) an SDL text uses outside comments and strings."""
+    return re.findall(r"#\s*([A-Za-z_]\w*)", _strip_comments_and_strings(text))
