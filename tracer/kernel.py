@@ -13,7 +13,7 @@ from numba import njit, prange
 
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
-from tracer.trace import closest_hit, surface
+from tracer.trace import closest_hit, new_stack, surface
 from tracer.vec import normalize3
 
 #: Deepest nesting of transparent objects a ray keeps track of.
@@ -27,8 +27,8 @@ N_COUNTERS = 5
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, counters):
     """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors,
-    media counts, scratch)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, _ = st
+    media counts, IOR scratch, traversal scratch)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, _, _ = st
     st_o[sp, 0], st_o[sp, 1], st_o[sp, 2] = ox, oy, oz
     st_d[sp, 0], st_d[sp, 1], st_d[sp, 2] = dx, dy, dz
     st_w[sp, 0], st_w[sp, 1], st_w[sp, 2] = wr, wg, wb
@@ -43,7 +43,7 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 @njit(cache=True, error_model="numpy", nogil=True)
 def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch = st
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch, stack = st
     rr = 0.0
     rg = 0.0
     rb = 0.0
@@ -65,7 +65,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         nmed = st_nmedia[sp]
         media[:] = st_media[sp]
         mior[:] = st_mior[sp]
-        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf)
+        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
         if obj < 0:
             continue   # background is black
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
@@ -76,7 +76,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
-        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err)
+        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -169,7 +169,7 @@ def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters)
         st_mior = np.empty((depth_cap, MAX_MEDIA))
         st_nmedia = np.empty(depth_cap, dtype=np.int64)
         scratch = np.empty((4, MAX_MEDIA))
-        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch)
+        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch, new_stack())
         cnt = counters[y]
         for x in range(width):
             ar = 0.0

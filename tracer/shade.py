@@ -30,12 +30,12 @@ def offset_point(px, py, pz, gx, gy, gz, err, side):
 
 
 @njit(**JIT)
-def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax):
+def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
     """Fraction of light that crosses the segment: product of (1 - opacity) over every surface crossed."""
     trans = 1.0
     tmin = 0.0
     for _ in range(MAX_SHADOW_CROSSINGS):
-        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax)
+        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax, stack)
         if obj < 0:
             return trans
         if P.obj_kind[obj] == MESH_OBJECT:
@@ -53,7 +53,7 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax):
 
 
 @njit(**JIT)
-def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err):
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
@@ -92,7 +92,7 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err):
         side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
         ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
         n_shadow += 1
-        tr = shadow_transmittance(P, ox, oy, oz, lx, ly, lz, tmax)
+        tr = shadow_transmittance(P, ox, oy, oz, lx, ly, lz, tmax, stack)
         if tr <= 0.0:
             continue
         cr *= tr

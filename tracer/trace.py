@@ -16,20 +16,25 @@ from tracer.vec import JIT, normalize3, point_error_scale, xform_dir, xform_norm
 STACK = 64
 
 
+@njit(**JIT)
+def new_stack():
+    """Traversal scratch for `closest_hit` (one per thread)."""
+    return np.empty(2 * STACK, dtype=np.int64)
+
+
 @njit(inline="always", **JIT)
 def _inv(d):
     return 1.0 / d   # +-inf for a zero component (error_model numpy); the slab test copes
 
 
 @njit(**JIT)
-def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest):
-    """Closest triangle of prototype `proto` for an object-space ray: (t, triangle, b1, b2)."""
+def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
+    """Closest triangle of prototype `proto` for an object-space ray: (t, triangle, b1, b2).
+    `stack` is scratch of at least STACK entries."""
     node_off = P.proto_node_off[proto]
     tri_off = P.proto_tri_off[proto]
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
-    stack = np.empty(STACK, dtype=np.int64)
-    sp = 0
     best_tri = -1
     bu = 0.0
     bv = 0.0
@@ -73,8 +78,11 @@ def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest):
 
 
 @njit(**JIT)
-def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax):
-    """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2); object -1 = miss."""
+def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
+    """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2); object -1 = miss.
+
+    `stack` is per-thread scratch of 2 * STACK int64 (see `new_stack`): no allocation per ray.
+    """
     best_t = tmax
     best_obj = -1
     best_part = -1
@@ -85,7 +93,7 @@ def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax):
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     if slab(P.tlas_min, P.tlas_max, 0, ox, oy, oz, ix, iy, iz, best_t) == INF:
         return INF, -1, -1, 0.0, 0.0
-    stack = np.empty(STACK, dtype=np.int64)
+    blas_stack = stack[STACK:]
     stack[0] = 0
     sp = 1
     while sp > 0:
@@ -101,7 +109,8 @@ def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax):
                 ldx, ldy, ldz = xform_dir(inv, dx, dy, dz)
                 kind = P.obj_kind[obj]
                 if kind == MESH_OBJECT:
-                    t, tri, b1, b2 = _blas_hit(P, P.obj_ref[obj], lox, loy, loz, ldx, ldy, ldz, tmin, best_t)
+                    t, tri, b1, b2 = _blas_hit(P, P.obj_ref[obj], lox, loy, loz, ldx, ldy, ldz, tmin, best_t,
+                                               blas_stack)
                     if tri >= 0 and t < best_t:
                         best_t, best_obj, best_part, bu, bv = t, obj, tri, b1, b2
                 else:
