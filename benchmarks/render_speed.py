@@ -23,16 +23,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     import numba
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}"
+
+    from ci.regress import machine as cpu
+    return f"{cpu()}, Python {platform.python_version()}, numba {numba.__version__}"
 
 
 def whitted_cli() -> list[str]:

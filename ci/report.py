@@ -105,6 +105,15 @@ def _write_atomic(path: Path, data: bytes) -> Path:
     return path
 
 
+#: Characters XML 1.0 cannot carry, not even as references (ANSI escapes in a message...).
+_XML_INVALID = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def _printable(value) -> str:
+    """``value`` as a string XML 1.0 can hold: invalid characters become ``\\xNN``."""
+    return _XML_INVALID.sub(lambda m: f"\\x{ord(m.group()):02x}", str(value))
+
+
 def _bucket(status) -> str:
     """The status a scene is sorted and filtered under: PASS/WARN/FAIL, or FAIL if unknown."""
     return status if status in STATUS_ORDER else FAIL
@@ -118,7 +127,7 @@ def ordered_scenes(summary: dict) -> list[dict]:
 
 def _number(stat: str, value) -> str:
     """A statistic for people: gated ones as ci.gates prints them, the rest to 2 decimals."""
-    if value is None or isinstance(value, bool) or not math.isfinite(value):
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
         return "n/a"
     fmt = _FORMATS.get(stat)
     return fmt(value) if fmt else f"{value:.2f}"
@@ -181,15 +190,6 @@ def write_summary(summary: dict, report_dir) -> Path:
 # JUnit XML
 # --------------------------------------------------------------------------- #
 
-#: Characters XML 1.0 cannot carry, not even as references (ANSI escapes in a message...).
-_XML_INVALID = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
-
-
-def _printable(value) -> str:
-    """``value`` as a string XML 1.0 can hold: invalid characters become ``\\xNN``."""
-    return _XML_INVALID.sub(lambda m: f"\\x{ord(m.group()):02x}", str(value))
-
-
 def _seconds(times: dict) -> float:
     """A scene's time: the runner's total, else the sum of the timed stages."""
     if isinstance(times.get("total"), (int, float)):
@@ -203,24 +203,22 @@ def _junit_case(scene: dict, tier_name: str) -> tuple[ET.Element, str]:
     The scene's problems (NaN pixels, a renderer that failed) belong to the
     cross tier's case, so each problem fails exactly one test.
     """
-    tier = _tier(scene, tier_name)
+    tier = _tier(scene, tier_name) or {}
     problems = list(scene.get("problems") or []) if tier_name == "cross" else []
-    times = scene.get("times") or {}
+    seconds = _seconds(scene.get("times") or {}) if tier_name == "cross" else 0.0
     case = ET.Element("testcase", classname=tier_name, name=_printable(scene.get("name", "?")),
-                      file=_printable(scene.get("file", "")),
-                      time=f"{_seconds(times) if tier_name == 'cross' else 0.0:.3f}")
-    status = (tier or {}).get("status")
-    stats = (tier or {}).get("stats") or {}
+                      file=_printable(scene.get("file", "")), time=f"{seconds:.3f}")
+    status = tier.get("status")
     out = [f"{TIERS[tier_name]}: {status or 'not run'}"]
-    if stats:
-        out.append(_stats_line(stats))
+    if tier.get("stats"):
+        out.append(_stats_line(tier["stats"]))
 
-    if not problems and (tier is None or status == MISSING):
-        reason = (tier or {}).get("note") or f"tier not run (scene status {scene.get('status')})"
+    if not problems and status in (None, MISSING):
+        reason = tier.get("note") or f"tier not run (scene status {scene.get('status')})"
         ET.SubElement(case, "skipped", message=_printable(reason))
         outcome = "skipped"
     elif problems or status not in (PASS, WARN):
-        broken = list((tier or {}).get("broken") or [])
+        broken = list(tier.get("broken") or [])
         broken += [p for p in problems if p not in broken]
         message = "; ".join(broken) or f"status {status}"
         body = [*broken, *out[1:]]
@@ -232,7 +230,7 @@ def _junit_case(scene: dict, tier_name: str) -> tuple[ET.Element, str]:
         outcome = "failure"
     else:
         outcome = "passed"
-    for line in (tier or {}).get("warned") or []:
+    for line in tier.get("warned") or []:
         out.append(f"WARNING (JUnit has no warn status; the test passes): {line}")
     ET.SubElement(case, "system-out").text = _printable("\n".join(out))
     return case, outcome
@@ -504,7 +502,7 @@ def _header(summary: dict, scenes: list[dict], report_dir: Path) -> str:
     if links:
         dl += f"<dt>data</dt><dd>{' · '.join(links)}</dd>"
     dl += (f"<dt>heatmaps</dt><dd>fixed scales: ΔE 2000 0–{DE_SCALE:g} (inferno), HDR-FLIP 0–{FLIP_SCALE:g} "
-           f"(magma); cyan marks pixels left out of the comparison (not finite)</dd>")
+           '(magma); <span class="swatch"></span> pixels left out of the comparison (not finite)</dd>')
     boxes = "".join(f'<label><input type="checkbox" value="{s}" checked> {s} ({counts[s]})</label>'
                     for s in STATUS_ORDER)
     return (f'<header class="{worst}"><h1>Whitted regression report</h1>'
@@ -562,6 +560,7 @@ figcaption { font-size: 12px; color: #333; padding: 2px 0; }
            aspect-ratio: 4 / 3; background: repeating-linear-gradient(45deg, #eee, #eee 8px, #e2e2e2 8px,
            #e2e2e2 16px); border: 2px dashed #b3b3b3; color: #444; text-align: center; padding: 8px; }
 .legend { display: flex; align-items: center; gap: 4px; font-size: 11px; color: #444; }
+.swatch { display: inline-block; width: 10px; height: 10px; border: 1px solid #999; background: NAN_RGB; }
 .legend .bar { flex: 1; height: 10px; border: 1px solid #999; }
 .bar.de { background: DE_GRADIENT; } .bar.flip { background: FLIP_GRADIENT; }
 .fail h4 { color: var(--fail); } .warn h4 { color: var(--warn); } .note h4 { color: #555; }
@@ -653,7 +652,8 @@ _JS = """
 def _page(summary: dict, report_dir: Path) -> str:
     scenes = ordered_scenes(summary)
     css = (_CSS.replace("DE_GRADIENT", _gradient("inferno", DE_SCALE))
-           .replace("FLIP_GRADIENT", _gradient("magma", FLIP_SCALE)))
+           .replace("FLIP_GRADIENT", _gradient("magma", FLIP_SCALE))
+           .replace("NAN_RGB", "rgb({},{},{})".format(*NAN_COLOUR)))
     counts = _counts(scenes)
     title = "Whitted regression: " + ", ".join(f"{counts[s]} {s}" for s in STATUS_ORDER)
     cards = "".join(_card(scene, i, report_dir) for i, scene in enumerate(scenes))

@@ -27,6 +27,26 @@ def _inv(d):
     return 1.0 / d   # +-inf for a zero component (error_model numpy); the slab test copes
 
 
+@njit(inline="always", **JIT)
+def _push_children(stack, sp, left, tl, tr):
+    """Push the children (left, left + 1) whose entry distances tl, tr are finite, nearer on top."""
+    if tl != INF and tr != INF:
+        if tl <= tr:
+            stack[sp] = left + 1
+            stack[sp + 1] = left
+        else:
+            stack[sp] = left
+            stack[sp + 1] = left + 1
+        return sp + 2
+    if tl != INF:
+        stack[sp] = left
+        return sp + 1
+    if tr != INF:
+        stack[sp] = left + 1
+        return sp + 1
+    return sp
+
+
 @njit(**JIT)
 def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
     """Closest triangle of prototype `proto` for an object-space ray: (t, triangle, b1, b2).
@@ -60,20 +80,7 @@ def _blas_hit(P, proto, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
         left = P.blas_a[node]
         tl = slab(P.blas_min, P.blas_max, left + node_off, ox, oy, oz, ix, iy, iz, tbest)
         tr = slab(P.blas_min, P.blas_max, left + 1 + node_off, ox, oy, oz, ix, iy, iz, tbest)
-        if tl != INF and tr != INF:
-            if tl <= tr:   # visit the nearer first: push it last
-                stack[sp] = left + 1
-                stack[sp + 1] = left
-            else:
-                stack[sp] = left
-                stack[sp + 1] = left + 1
-            sp += 2
-        elif tl != INF:
-            stack[sp] = left
-            sp += 1
-        elif tr != INF:
-            stack[sp] = left + 1
-            sp += 1
+        sp = _push_children(stack, sp, left, tl, tr)
     return tbest, best_tri, bu, bv
 
 
@@ -121,20 +128,7 @@ def closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
         left = P.tlas_a[node]
         tl = slab(P.tlas_min, P.tlas_max, left, ox, oy, oz, ix, iy, iz, best_t)
         tr = slab(P.tlas_min, P.tlas_max, left + 1, ox, oy, oz, ix, iy, iz, best_t)
-        if tl != INF and tr != INF:
-            if tl <= tr:
-                stack[sp] = left + 1
-                stack[sp + 1] = left
-            else:
-                stack[sp] = left
-                stack[sp + 1] = left + 1
-            sp += 2
-        elif tl != INF:
-            stack[sp] = left
-            sp += 1
-        elif tr != INF:
-            stack[sp] = left + 1
-            sp += 1
+        sp = _push_children(stack, sp, left, tl, tr)
     if best_obj < 0:
         return INF, -1, -1, 0.0, 0.0
     return best_t, best_obj, best_part, bu, bv
