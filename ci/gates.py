@@ -14,7 +14,7 @@ PASS, WARN, FAIL, MISSING = "PASS", "WARN", "FAIL", "MISSING"
 _RANK = {PASS: 0, MISSING: 0, WARN: 1, FAIL: 2}
 
 #: gate key -> (statistic, label, unit printer)
-_GATES = {
+GATES = {
     "fail_mean": ("mean", "mean Delta E 2000", lambda v: f"{v:.3f}"),
     "fail_solid5": ("solid_5", "solid area over Delta E 5", lambda v: f"{100 * v:.3f} %"),
     "fail_over10": ("over_10", "pixels over Delta E 10", lambda v: f"{100 * v:.3f} %"),
@@ -38,7 +38,7 @@ def judge(stats: dict, gates: dict, problems=()) -> Verdict:
     """Apply `gates` ({gate key: threshold}) to `stats` (ci.metrics statistics)."""
     broken, warned = [], []
     for key, limit in gates.items():
-        stat, label, fmt = _GATES[key]
+        stat, label, fmt = GATES[key]
         value = stats.get(stat)
         if value is None:
             continue

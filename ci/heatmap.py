@@ -20,6 +20,9 @@ import OpenImageIO as oiio
 __all__ = ["NAN_COLOUR", "encode_srgb", "heatmap", "strip"]
 
 COLORMAPS = ("inferno", "magma")
+#: The report's fixed scales: Delta E 2000 heatmaps 0..10, HDR-FLIP maps 0..1.
+DE_SCALE = 10.0
+FLIP_SCALE = 1.0
 #: Colour of non-finite map values (pixels excluded from the comparison):
 #: cyan appears in neither colormap, so it cannot be mistaken for an error level.
 NAN_COLOUR = (0, 255, 255)

@@ -12,6 +12,7 @@ import functools
 import hashlib
 import json
 import os
+import re
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,8 +44,9 @@ def cache_dir() -> Path:
 def povray_version() -> str:
     """POV-Ray's version line (part of the cache key)."""
     out = subprocess.run([find_povray(), "--version"], capture_output=True, text=True, timeout=30)
-    lines = (out.stdout + out.stderr).strip().splitlines()
-    return lines[0].strip() if lines else "unknown"
+    text = out.stdout + out.stderr
+    match = re.search(r"POV-Ray\s+\d+\.\d+[\w.+-]*", text)   # skip notes such as a missing user povray.conf
+    return match.group(0) if match else "unknown"
 
 
 def cache_key(scene: Scene) -> str:

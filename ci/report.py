@@ -25,13 +25,11 @@ Every file is written atomically (temporary file in the same directory, then
 
 from __future__ import annotations
 
-import contextlib
 import html
 import json
 import math
 import os
 import re
-import tempfile
 import urllib.parse
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -40,8 +38,8 @@ import numpy as np
 
 from ci import gates
 from ci.gates import FAIL, MISSING, PASS, WARN
-from ci.heatmap import NAN_COLOUR, heatmap
-from ci.suite import DE_SCALE, FLIP_SCALE
+from ci.heatmap import DE_SCALE, FLIP_SCALE, NAN_COLOUR, heatmap
+from tracer.atomic import write_bytes_atomic
 
 __all__ = ["ordered_scenes", "write_html", "write_junit", "write_report", "write_summary"]
 
@@ -76,7 +74,7 @@ TIME_LABELS = {"whitted_trace": "Whitted trace", "whitted_total": "Whitted total
                "povray_trace": "POV-Ray trace", "povray_wall": "POV-Ray wall",
                "compare": "compare", "total": "scene total"}
 
-_FORMATS = {stat: fmt for stat, _label, fmt in gates._GATES.values()}
+_FORMATS = {stat: fmt for stat, _label, fmt in gates.GATES.values()}
 
 
 # --------------------------------------------------------------------------- #
@@ -85,24 +83,10 @@ _FORMATS = {stat: fmt for stat, _label, fmt in gates._GATES.values()}
 
 
 def _write_atomic(path: Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` so readers see the old file or the whole new one.
-
-    The parent directory is created if needed. The file gets mode 0644 (mkstemp
-    makes 0600), so a report served from CI artifacts is readable.
-    """
+    """Write ``data`` atomically (tracer.atomic), creating the parent directory if needed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_bytes_atomic(path, data)
 
 
 #: Characters XML 1.0 cannot carry, not even as references (ANSI escapes in a message...).
@@ -142,9 +126,9 @@ def _gate_hits(tier: dict) -> dict[str, list[tuple[str, str]]]:
     stats = tier.get("stats") or {}
     hits: dict[str, list[tuple[str, str]]] = {}
     for key, limit in (tier.get("gates") or {}).items():
-        if key not in gates._GATES:
+        if key not in gates.GATES:
             continue
-        stat, _label, fmt = gates._GATES[key]
+        stat, _label, fmt = gates.GATES[key]
         status = gates.judge(stats, {key: limit}).status
         level = FAIL if key.startswith("fail_") else WARN
         hits.setdefault(stat, []).append((status, f"{level} > {fmt(limit)}"))
@@ -157,6 +141,7 @@ def _stats_line(stats: dict) -> str:
 
 
 def _tier(scene: dict, name: str) -> dict | None:
+    """A scene's tier entry, or None when the tier did not run at all."""
     return (scene.get("tiers") or {}).get(name)
 
 
@@ -294,6 +279,7 @@ def _gradient(cmap: str, vmax: float) -> str:
 
 
 def _legend(key: str) -> str:
+    """The colour bar under a heatmap, with its fixed 0 and maximum labels."""
     cmap, vmax, css = LEGENDS[key]
     return (f'<div class="legend" title="fixed scale, the same in every report">'
             f'<span>0</span><span class="bar {css}"></span><span>{vmax:g}</span></div>')
@@ -361,6 +347,7 @@ def _number_cells(tier: dict | None, limits: bool = True) -> str:
 
 
 def _tier_table(scene: dict) -> str:
+    """Both tiers' status and key numbers, or why a tier has none (no baseline, not run)."""
     head = "".join(f"<th>{_e(label)}</th>" for _, label in KEY_NUMBERS)
     rows = []
     for name, label in TIERS.items():
@@ -377,6 +364,7 @@ def _tier_table(scene: dict) -> str:
 
 
 def _list(title: str, items, css: str) -> str:
+    """A titled bullet list, or nothing when there are no items."""
     if not items:
         return ""
     lis = "".join(f"<li>{_e(item)}</li>" for item in items)
@@ -401,6 +389,7 @@ def _findings(scene: dict) -> str:
 
 
 def _settings_text(settings: dict) -> str:
+    """Render settings as people write them: "320×240, 16 spp, depth 5", then any others."""
     rest = dict(settings)
     parts = []
     if "width" in rest and "height" in rest:
@@ -414,6 +403,7 @@ def _settings_text(settings: dict) -> str:
 
 
 def _times_text(times: dict) -> str:
+    """The stage times in pipeline order, in seconds; true flags (povray_cached) by name."""
     order = [k for k in TIME_LABELS if k in times] + [k for k in times if k not in TIME_LABELS]
     parts = []
     for key in order:
@@ -427,6 +417,7 @@ def _times_text(times: dict) -> str:
 
 
 def _commands(commands: dict) -> str:
+    """The scene's commands in selectable <code> with a copy button each."""
     labels = {"reproduce": "Reproduce", "update": "Update the baseline"}
     rows = [f'<div class="cmd"><span>{_e(labels.get(k, k))}</span><code>{_e(v)}</code>'
             f'<button type="button" class="copy">copy</button></div>'
@@ -435,6 +426,7 @@ def _commands(commands: dict) -> str:
 
 
 def _card(scene: dict, index: int, report_dir: Path) -> str:
+    """One scene: what it is, its images, numbers, findings and commands."""
     status = scene.get("status")
     name = scene.get("name", "?")
     effects = "".join(f'<span class="tag">{_e(x)}</span>' for x in scene.get("effects") or []) or "none"
@@ -461,6 +453,7 @@ def _first_reason(scene: dict) -> str:
 
 
 def _overview(scenes: list[dict]) -> str:
+    """One row per scene (cross-tier numbers, self status, first finding) linking to its card."""
     head = "".join(f"<th>{_e(label)}</th>" for _, label in KEY_NUMBERS)
     rows = []
     for i, scene in enumerate(scenes):
@@ -491,7 +484,7 @@ def _header(summary: dict, scenes: list[dict], report_dir: Path) -> str:
     worst = next((s for s in STATUS_ORDER if counts[s]), PASS)
     seconds = (summary.get("totals") or {}).get("seconds")
     took = f" in {seconds:.1f} s" if isinstance(seconds, (int, float)) else ""
-    tally = " ".join(f'<span class="badge {s}">{counts[s]} {s}</span>' for s in STATUS_ORDER)
+    tally = " ".join(f'<span class="badge {s if counts[s] else MISSING}">{counts[s]} {s}</span>' for s in STATUS_ORDER)
     meta = [("generated", summary.get("generated")), ("machine", summary.get("machine")),
             ("Whitted", summary.get("whitted_version")), ("POV-Ray", summary.get("povray_version")),
             ("manifest", summary.get("manifest"))]
@@ -650,6 +643,7 @@ _JS = """
 
 
 def _page(summary: dict, report_dir: Path) -> str:
+    """The whole document: inline CSS (legend gradients from ci.heatmap), header, overview, cards, script."""
     scenes = ordered_scenes(summary)
     css = (_CSS.replace("DE_GRADIENT", _gradient("inferno", DE_SCALE))
            .replace("FLIP_GRADIENT", _gradient("magma", FLIP_SCALE))

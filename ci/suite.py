@@ -18,13 +18,12 @@ import numba  # noqa: F401  (before colour-science, which ci.metrics imports)
 import numpy as np
 
 from ci import heatmap, metrics
+from ci.heatmap import DE_SCALE, FLIP_SCALE
 from ci.gates import FAIL, MISSING, judge, worst
 from ci.manifest import SceneCase
 from ci.povcache import render_cached
 from tracer.image import ImageError, read_image, write_display, write_image
 
-DE_SCALE = 10.0    # Delta E heatmap: fixed 0..10
-FLIP_SCALE = 1.0   # FLIP heatmap: fixed 0..1
 
 
 @dataclass(frozen=True)

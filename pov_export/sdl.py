@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from pathlib import Path
 
 from pov_export.bounds import scene_bounds
@@ -20,6 +19,7 @@ from pov_export.materials import declare_materials
 from pov_export.meshes import meshes_sdl
 from pov_export.names import NameTable, comment
 from pov_export.shapes import shapes_sdl
+from tracer import atomic
 from tracer.scene import Scene
 
 #: The only directives the writer emits; anything else in an SDL file did not come from us.
@@ -83,22 +83,8 @@ def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
 
 
 def write_text_atomic(path, text: str) -> Path:
-    """Write `text` to `path` so that readers see the old file or the whole new one, never a part."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
+    """Write SDL text atomically (POV-Ray reads it as ASCII; the writer emits nothing else)."""
+    return atomic.write_text_atomic(path, text, encoding="ascii")
 
 
 _STRING = r'"(?:[^"\\\n]|\\.)*"'

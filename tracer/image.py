@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import functools
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
+
+from tracer.atomic import atomic_path
 
 LINEAR = "lin_rec709_scene"
 SRGB = "srgb_rec709_scene"
@@ -89,17 +90,10 @@ def _write_atomic(buf: oiio.ImageBuf, path: Path, fmt, colourspace: str, metadat
     buf.specmod().attribute("oiio:ColorSpace", colourspace)
     for key, value in (metadata or {}).items():
         buf.specmod().attribute(key, value)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         buf.set_write_format(fmt)
         if not buf.write(tmp):
             raise ImageError(f"{path}: {buf.geterror() or 'write failed'}")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -279,7 +279,8 @@ def cmd_compare(args, report: Reporter) -> int:
     from ci import heatmap
     from ci.gates import FAIL
     from ci.manifest import DEFAULT_GATES, DEFAULT_SETTINGS, SceneCase, load_manifest
-    from ci.suite import DE_SCALE, FLIP_SCALE, render_both, tier_result
+    from ci.heatmap import DE_SCALE, FLIP_SCALE
+    from ci.suite import render_both, tier_result
     from tracer.image import write_display
     scene = Path(args.scene)
     out = Path(args.output) if args.output else Path(f"{scene.stem}.compare.png")
