@@ -8,10 +8,13 @@ Layout (tinybvh-style), for N primitives at most 2N-1 nodes:
   order (N,)                     primitive ids, leaf ranges contiguous
 Node 0 is the root. Invariants kept by `build`: every node's bounds contain its
 primitives' bounds; a leaf is made whenever the centroid extent is zero (so
-equal centroids cannot recurse forever); bucket indices are clamped.
+equal centroids cannot recurse forever); bucket indices are clamped; the tree is
+at most MAX_DEPTH levels deep, whatever the input (below SAH_DEPTH levels the
+split is by equal counts, which halves the range), so the traversal's fixed
+stacks (`tracer.trace.STACK`) cannot overflow.
 The slab test is conservative (tFar scaled by 1 + 2*gamma(3), Ize 2013) and
-ignores NaN slabs, so rays on a slab plane or with zero direction components
-never miss a box they touch.
+skips a slab whose plane the ray lies in (origin on it, zero or -0.0 direction
+component), so rays on a slab plane never miss a box they touch.
 """
 
 from collections import namedtuple
@@ -24,6 +27,11 @@ from tracer.vec import JIT
 N_BINS = 12
 MAX_LEAF = 4
 MAX_BUILD_STACK = 256
+#: Deepest level (root = 0) the build makes; traversal needs at most MAX_DEPTH + 2 stack entries.
+MAX_DEPTH = 60
+#: From this level on, nodes are split by equal counts (SAH can peel one primitive per level
+#: off exponentially spaced input; halving bounds the rest of the depth by log2(N)).
+SAH_DEPTH = 28
 _GAMMA3 = 3 * 2.0 ** -53 / (1 - 3 * 2.0 ** -53)
 SLAB_SCALE = 1.0 + 2.0 * _GAMMA3
 
@@ -55,8 +63,8 @@ def build_arrays(bmin, bmax, max_leaf):
         node_max[0, :] = -np.inf
         return node_min[:1], node_max[:1], node_a[:1], node_n[:1], order
     cent = 0.5 * (bmin + bmax)
-    stack = np.zeros((MAX_BUILD_STACK, 3), dtype=np.int64)
-    stack[0, 0], stack[0, 1], stack[0, 2] = 0, 0, n
+    stack = np.zeros((MAX_BUILD_STACK, 4), dtype=np.int64)
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0, 0, n, 0
     sp = 1  # pending (node, start, end) ranges
     count = 1
     bin_min = np.empty((N_BINS, 3))
@@ -70,7 +78,7 @@ def build_arrays(bmin, bmax, max_leaf):
     chi = np.empty(3)
     while sp > 0:
         sp -= 1
-        node, s, e = stack[sp, 0], stack[sp, 1], stack[sp, 2]
+        node, s, e, level = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
         lo[:] = np.inf
         hi[:] = -np.inf
         clo[:] = np.inf
@@ -90,8 +98,8 @@ def build_arrays(bmin, bmax, max_leaf):
             if chi[a] - clo[a] > chi[axis] - clo[axis]:
                 axis = a
         ext = chi[axis] - clo[axis]
-        # leaf: few primitives, all centroids equal, or (pathological depth) no stack left
-        if cnt <= max_leaf or not ext > 0.0 or sp >= MAX_BUILD_STACK - 2:
+        # leaf: few primitives, all centroids equal, or (pathological input) the depth bound
+        if cnt <= max_leaf or not ext > 0.0 or level >= MAX_DEPTH or sp >= MAX_BUILD_STACK - 2:
             node_a[node] = s
             node_n[node] = cnt
             continue
@@ -136,6 +144,8 @@ def build_arrays(bmin, bmax, max_leaf):
                 best_cost = cost
                 best = i
         mid = s
+        if level >= SAH_DEPTH:
+            best = -1                    # equal counts from here on
         if best >= 0:
             # partition order[s:e] so that bins <= best come first
             i, j = s, e - 1
@@ -158,9 +168,9 @@ def build_arrays(bmin, bmax, max_leaf):
         count += 2
         node_a[node] = left
         node_n[node] = 0
-        stack[sp, 0], stack[sp, 1], stack[sp, 2] = left + 1, mid, e
+        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left + 1, mid, e, level + 1
         sp += 1
-        stack[sp, 0], stack[sp, 1], stack[sp, 2] = left, s, mid
+        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left, s, mid, level + 1
         sp += 1
     return node_min[:count], node_max[:count], node_a[:count], node_n[:count], order
 
@@ -172,31 +182,29 @@ def build(bmin: np.ndarray, bmax: np.ndarray, max_leaf: int = MAX_LEAF) -> BVH:
 
 
 @njit(inline="always", **JIT)
+def _slab_axis(lo, hi, o, inv, tn, tf):
+    """Narrow [tn, tf] by one axis' slab. A NaN end (0 * inf: the origin exactly on a slab plane with
+    a zero direction component) means the ray lies in that plane, inside the closed slab for every t:
+    the axis is skipped. Checking only the NaN end would not do: with d = -0.0 the other end is -inf
+    and the ray was rejected."""
+    a = (lo - o) * inv
+    b = (hi - o) * inv
+    if a != a or b != b:
+        return tn, tf
+    if a > b:
+        a, b = b, a
+    b *= SLAB_SCALE
+    return (a if a > tn else tn), (b if b < tf else tf)
+
+
+@njit(inline="always", **JIT)
 def slab(node_min, node_max, i, ox, oy, oz, ix, iy, iz, tmax):
-    """Entry distance of the ray into box i, or INF if it misses within [0, tmax]. NaN slabs are ignored."""
-    tn = 0.0
-    tf = tmax
-    a = (node_min[i, 0] - ox) * ix
-    b = (node_max[i, 0] - ox) * ix
-    if a > b:
-        a, b = b, a
-    b *= SLAB_SCALE
-    tn = a if a > tn else tn
-    tf = b if b < tf else tf
-    a = (node_min[i, 1] - oy) * iy
-    b = (node_max[i, 1] - oy) * iy
-    if a > b:
-        a, b = b, a
-    b *= SLAB_SCALE
-    tn = a if a > tn else tn
-    tf = b if b < tf else tf
-    a = (node_min[i, 2] - oz) * iz
-    b = (node_max[i, 2] - oz) * iz
-    if a > b:
-        a, b = b, a
-    b *= SLAB_SCALE
-    tn = a if a > tn else tn
-    tf = b if b < tf else tf
+    """Entry distance of the ray into box i, or INF if it misses within [0, tmax]. Conservative: the far
+    distance is scaled by 1 + 2 gamma(3) (Ize 2013), comparisons are inclusive (flat boxes are hit),
+    and a ray lying in a slab's plane is inside it."""
+    tn, tf = _slab_axis(node_min[i, 0], node_max[i, 0], ox, ix, 0.0, tmax)
+    tn, tf = _slab_axis(node_min[i, 1], node_max[i, 1], oy, iy, tn, tf)
+    tn, tf = _slab_axis(node_min[i, 2], node_max[i, 2], oz, iz, tn, tf)
     if tn <= tf:
         return tn
     return np.inf

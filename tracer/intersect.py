@@ -23,6 +23,15 @@ from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
 from tracer.vec import JIT
 
 INF = np.inf
+_EPS = 2.0 ** -53
+
+
+def _gamma(n):
+    """pbrt's gamma(n) = n eps / (1 - n eps): bound of the relative error of n rounded operations."""
+    return n * _EPS / (1.0 - n * _EPS)
+
+
+GAMMA2, GAMMA3, GAMMA5 = _gamma(2), _gamma(3), _gamma(5)
 
 
 @njit(inline="always", **JIT)
@@ -288,6 +297,10 @@ def hit_triangle(ox, oy, oz, kx, ky, kz, sx, sy, sz, v, tmin, tmax):
     """Watertight ray-triangle test (Woop, Benthin, Wald 2013); v is (3,3) vertices.
 
     Returns (t, b1, b2): barycentrics of vertices 1 and 2 (vertex 0 has 1 - b1 - b2).
+    A hit is accepted only if t is conservatively positive: t > deltaT, pbrt-v4's bound on the
+    rounding error of t (t is the barycentric mean of the vertices' sheared z, so far or long
+    triangles carry an absolute error proportional to their extent; without the bound a ray spawned
+    off a needle triangle 1e7 long re-hit it at t = 1e-3).
     """
     o = (ox, oy, oz)
     a0, a1, a2 = v[0, kx] - o[kx], v[0, ky] - o[ky], v[0, kz] - o[kz]
@@ -307,5 +320,20 @@ def hit_triangle(ox, oy, oz, kx, ky, kz, sx, sy, sz, v, tmin, tmax):
     tt = (u * a2 + w1 * b2 + w2 * c2) * sz
     t = tt / det
     if not (t > tmin and t < tmax):
+        return INF, 0.0, 0.0
+    # t must exceed its own error bound (pbrt-v4 IntersectTriangle, §6.8.7). pbrt bounds the error
+    # of the sheared x, y with the *scaled* z, which assumes |d| ~ 1; object-space directions here are
+    # unnormalised (1e-38 ... 1e38 under instance scales), so x and y take the unscaled z
+    max_zr = max(abs(a2), abs(b2), abs(c2))
+    max_z = max_zr * abs(sz)
+    max_x = max(abs(ax), abs(bx), abs(cx))
+    max_y = max(abs(ay), abs(by), abs(cy))
+    delta_z = GAMMA3 * max_z
+    delta_x = GAMMA5 * (max_x + max_zr)
+    delta_y = GAMMA5 * (max_y + max_zr)
+    delta_e = 2.0 * (GAMMA2 * max_x * max_y + delta_y * max_x + delta_x * max_y)
+    max_e = max(abs(u), abs(w1), abs(w2))
+    delta_t = 3.0 * (GAMMA3 * max_e * max_z + delta_e * max_z + delta_z * max_e) / abs(det)
+    if not t > delta_t:
         return INF, 0.0, 0.0
     return t, w1 / det, w2 / det

@@ -4,6 +4,14 @@
 the image is the same on any thread count. A stack entry is a ray with its
 weight, its depth (bounces after the camera hit) and the list of transparent
 objects it is inside (the IOR stack of docs/shading.md, POV-Ray's rules).
+Camera rays start with the transparent objects that contain their origin
+(`tracer.pack` finds them), as POV-Ray initialises a camera ray's containers.
+
+Invariants checked on every sample and counted (reference/numerics.md §7):
+a sample that is NaN or infinite is dropped; a scattering event whose children
+carry more weight than the ray that caused it is an energy gain; a ray with a
+zero or non-finite direction is never traced. `trace_ray` runs the very same
+`trace_sample` for one ray and returns the whole ray tree (for the tests).
 """
 
 import math
@@ -11,24 +19,38 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.pack import MAX_MEDIA, MESH_OBJECT
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
 from tracer.trace import closest_hit, new_stack, surface
 from tracer.vec import normalize3
 
-#: Deepest nesting of transparent objects a ray keeps track of.
-MAX_MEDIA = 8
 
 # counters per row
-C_CAMERA, C_SECONDARY, C_SHADOW, C_NONFINITE, C_MEDIA_OVERFLOW = 0, 1, 2, 3, 4
-N_COUNTERS = 5
+C_CAMERA, C_SECONDARY, C_SHADOW, C_NONFINITE, C_MEDIA_OVERFLOW, C_ENERGY_GAIN, C_BAD_RAY = 0, 1, 2, 3, 4, 5, 6
+N_COUNTERS = 7
+
+#: Relative slack when comparing the children's weights with their parent's (rounding of 1 - F etc.).
+ENERGY_SLACK = 1e-12
+
+# ray-log columns (`trace_ray`): one row per ray popped from the stack
+L_O, L_D, L_W, L_DEPTH, L_NMED, L_OBJ, L_T, L_G, L_PARENT, L_KIND, L_LOCAL, L_ETA, L_FRESNEL, L_MEDIA = (
+    0, 3, 6, 9, 10, 11, 12, 13, 16, 17, 18, 21, 22, 23)
+LOG_FIELDS = L_MEDIA + MAX_MEDIA
+#: How a logged ray was made.
+KIND_CAMERA, KIND_REFLECT, KIND_TRANSMIT, KIND_TIR = 0, 1, 2, 3
 
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
-def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, counters):
+def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, tag, counters):
     """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors,
-    media counts, IOR scratch, traversal scratch)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, _, _ = st
+    media counts, tags, IOR scratch, traversal scratch). Rays with a zero or non-finite
+    direction are counted and dropped (they cannot be traced)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, _, _ = st
+    if not (math.isfinite(dx) and math.isfinite(dy) and math.isfinite(dz)) or (dx == 0.0 and dy == 0.0
+                                                                                  and dz == 0.0):
+        counters[C_BAD_RAY] += 1
+        return sp
     st_o[sp, 0], st_o[sp, 1], st_o[sp, 2] = ox, oy, oz
     st_d[sp, 0], st_d[sp, 1], st_d[sp, 2] = dx, dy, dz
     st_w[sp, 0], st_w[sp, 1], st_w[sp, 2] = wr, wg, wb
@@ -36,14 +58,19 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
     st_nmedia[sp] = nmed
     st_media[sp, :] = media
     st_mior[sp, :] = mior
+    st_tag[sp] = tag
     counters[C_SECONDARY] += 1
     return sp + 1
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
-    """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch, stack = st
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mior0, nmed0, log):
+    """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
+
+    media0/mior0/nmed0: the transparent objects containing the ray's origin (outermost first).
+    log: (K, LOG_FIELDS) rows to record the first K rays popped (K = 0 in the render loop).
+    """
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
     rr = 0.0
     rg = 0.0
     rb = 0.0
@@ -52,10 +79,13 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
     mior = scratch[1]
     new_media = scratch[2]
     new_mior = scratch[3]
-    media[:] = 0
-    mior[:] = 1.0
-    sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, 0, counters)
-    counters[C_SECONDARY] -= 1   # the camera ray is counted apart
+    media[:] = media0
+    mior[:] = mior0
+    n_log = 0
+    max_log = log.shape[0]
+    sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, nmed0, -4 + KIND_CAMERA, counters)
+    if sp > 0:
+        counters[C_SECONDARY] -= 1   # the camera ray is counted apart
     while sp > 0:
         sp -= 1
         ox, oy, oz = st_o[sp, 0], st_o[sp, 1], st_o[sp, 2]
@@ -63,12 +93,28 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         wr, wg, wb = st_w[sp, 0], st_w[sp, 1], st_w[sp, 2]
         depth = st_depth[sp]
         nmed = st_nmedia[sp]
+        tag = st_tag[sp]
         media[:] = st_media[sp]
         mior[:] = st_mior[sp]
         t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
+        row = -1
+        if n_log < max_log:
+            row = n_log
+            n_log += 1
+            lg_ = log[row]
+            lg_[:] = np.nan
+            lg_[L_O], lg_[L_O + 1], lg_[L_O + 2] = ox, oy, oz
+            lg_[L_D], lg_[L_D + 1], lg_[L_D + 2] = dx, dy, dz
+            lg_[L_W], lg_[L_W + 1], lg_[L_W + 2] = wr, wg, wb
+            lg_[L_DEPTH], lg_[L_NMED], lg_[L_OBJ], lg_[L_T] = depth, nmed, obj, t
+            lg_[L_PARENT] = tag // 4
+            lg_[L_KIND] = tag % 4
+            for k in range(nmed):
+                lg_[L_MEDIA + k] = media[k]
         if obj < 0:
             continue   # background is black
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
+        entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
         # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
         # interpolated normal itself, so a smooth normal can disagree with the geometric side)
         if gx * dx + gy * dy + gz * dz > 0.0:
@@ -81,8 +127,12 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         rr += wr * lr
         rg += wg * lg
         rb += wb * lb
+        if row >= 0:
+            log[row, L_G], log[row, L_G + 1], log[row, L_G + 2] = gx, gy, gz
+            log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
         if depth >= max_depth:
             continue
+        ptag = 4 * row   # children's tag: parent row and kind
         cos_i = min(max(nx * vx + ny * vy + nz * vz, 0.0), 1.0)
         gloss = P.m_gloss[mat]
         ex, ey, ez = reflect(dx, dy, dz, nx, ny, nz, gx, gy, gz)
@@ -92,9 +142,11 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
                 fr = gloss * schlick(P.m_f0[mat, 0], P.m_f90[mat, 0], cos_i)
                 fg = gloss * schlick(P.m_f0[mat, 1], P.m_f90[mat, 1], cos_i)
                 fb = gloss * schlick(P.m_f0[mat, 2], P.m_f90[mat, 2], cos_i)
+                if not (fr <= 1.0 + ENERGY_SLACK and fg <= 1.0 + ENERGY_SLACK and fb <= 1.0 + ENERGY_SLACK):
+                    counters[C_ENERGY_GAIN] += 1
                 if fr > 0.0 or fg > 0.0 or fb > 0.0:
                     sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * fr, wg * fg, wb * fb, depth + 1,
-                               media, mior, nmed, counters)
+                               media, mior, nmed, ptag + KIND_REFLECT, counters)
             continue
         # transparent: the relative index from the IOR stack (POV-Ray's containment rules)
         ior = P.m_ior[mat]
@@ -105,7 +157,13 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
         new_media[:] = media
         new_mior[:] = mior
         new_n = nmed
-        if pos < 0:                       # entering obj (from outside, or from an enclosing object)
+        if P.obj_kind[obj] != MESH_OBJECT and entering == (pos >= 0):
+            # an analytic (closed, outward-normal) shape crossed against the stack: entered while
+            # listed, or left while not listed (a coincident surface skipped by a spawn offset, the
+            # shared boundary of two shapes). The medium does not change: straight on, no Fresnel.
+            n_i = 1.0
+            n_t = 1.0
+        elif pos < 0:                     # entering obj (from outside, or from an enclosing object)
             n_i = 1.0 if nmed == 0 else mior[nmed - 1]
             n_t = ior
             if nmed < MAX_MEDIA:
@@ -127,15 +185,21 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
             n_t = 1.0
         eta = n_t / n_i
         fres, cos_t = fresnel_dielectric(cos_i, eta)
+        if row >= 0:
+            log[row, L_ETA] = eta
+            log[row, L_FRESNEL] = fres
         if fres >= 1.0:
             # total internal reflection: the whole weight follows the mirror ray, unfiltered (POV-Ray)
-            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr, wg, wb, depth + 1, media, mior, nmed, counters)
+            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr, wg, wb, depth + 1, media, mior, nmed,
+                       ptag + KIND_TIR, counters)
             continue
         refl = gloss * fres
+        tw = (1.0 - P.m_opacity[mat]) * (1.0 - refl)
+        if not (refl >= 0.0 and tw >= 0.0 and refl + tw <= 1.0 + ENERGY_SLACK):
+            counters[C_ENERGY_GAIN] += 1
         if refl > 0.0:
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * refl, wg * refl, wb * refl, depth + 1,
-                       media, mior, nmed, counters)
-        tw = (1.0 - P.m_opacity[mat]) * (1.0 - refl)
+                       media, mior, nmed, ptag + KIND_REFLECT, counters)
         if tw > 0.0:
             if abs(eta - 1.0) < 1e-10:
                 ex, ey, ez = dx, dy, dz
@@ -144,13 +208,30 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters):
             side = 1.0 if ex * gx + ey * gy + ez * gz >= 0.0 else -1.0
             qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, side)
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * tw, wg * tw, wb * tw, depth + 1,
-                       new_media, new_mior, new_n, counters)
+                       new_media, new_mior, new_n, ptag + KIND_TRANSMIT, counters)
     return rr, rg, rb
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def new_ray_stack(max_depth):
+    """Per-thread ray stack and scratch for `trace_sample` (a Whitted tree of depth max_depth)."""
+    depth_cap = 2 * max_depth + 4
+    st_o = np.empty((depth_cap, 3))
+    st_d = np.empty((depth_cap, 3))
+    st_w = np.empty((depth_cap, 3))
+    st_depth = np.empty(depth_cap, dtype=np.int64)
+    st_media = np.empty((depth_cap, MAX_MEDIA))   # object ids, exact in float64
+    st_mior = np.empty((depth_cap, MAX_MEDIA))
+    st_nmedia = np.empty(depth_cap, dtype=np.int64)
+    st_tag = np.empty(depth_cap, dtype=np.int64)
+    scratch = np.empty((4, MAX_MEDIA))
+    return (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, new_stack())
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters):
-    """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64."""
+def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+    """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
+    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -159,17 +240,12 @@ def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters)
                                             P.cam_params[3], P.cam_params[4], P.cam_params[5])
     ortho = proj > 0.5
     inv_n2 = 1.0 / (n_sub * n_sub)
-    depth_cap = 2 * max_depth + 4
+    # camera media: one set for every ray, or (orthographic film crossing a transparent object)
+    # one per sample, indexed through cm.map (H*n, W*n)
+    per_sample = cm.map.size > 1
+    no_log = np.empty((0, LOG_FIELDS))
     for y in prange(row0, row1):
-        st_o = np.empty((depth_cap, 3))
-        st_d = np.empty((depth_cap, 3))
-        st_w = np.empty((depth_cap, 3))
-        st_depth = np.empty(depth_cap, dtype=np.int64)
-        st_media = np.empty((depth_cap, MAX_MEDIA))   # object ids, exact in float64
-        st_mior = np.empty((depth_cap, MAX_MEDIA))
-        st_nmedia = np.empty(depth_cap, dtype=np.int64)
-        scratch = np.empty((4, MAX_MEDIA))
-        st = (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, scratch, new_stack())
+        st = new_ray_stack(max_depth)
         cnt = counters[y]
         for x in range(width):
             ar = 0.0
@@ -191,8 +267,10 @@ def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters)
                         dx, dy, dz = normalize3(fwd[0] * focal + right[0] * sx + up[0] * sy,
                                                 fwd[1] * focal + right[1] * sx + up[1] * sy,
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
+                    ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt,
+                                           cm.media[ms], cm.mior[ms], cm.nmedia[ms], no_log)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -202,3 +280,26 @@ def render_rows(P, width, height, n_sub, max_depth, row0, row1, image, counters)
             image[y, x, 0] = ar * inv_n2
             image[y, x, 1] = ag * inv_n2
             image[y, x, 2] = ab * inv_n2
+
+
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
+    """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
+
+    media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
+    (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
+    one log row per ray popped, in the order traced; columns L_* above.
+    """
+    m = np.zeros(MAX_MEDIA)
+    mi = np.ones(MAX_MEDIA)
+    media = list(media)[:MAX_MEDIA]
+    for k, (obj, ior) in enumerate(media):
+        m[k] = obj
+        mi[k] = ior
+    log = np.full((max_rays, LOG_FIELDS), np.nan)
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    o = np.asarray(origin, dtype=np.float64)
+    d = np.asarray(direction, dtype=np.float64)
+    st = new_ray_stack(max_depth)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, m, mi, len(media), log)
+    n = int(np.sum(~np.isnan(log[:, 0])))
+    return np.array(rgb), log[:n], counters

@@ -16,9 +16,13 @@ import numpy as np
 from tracer import bvh
 from tracer.light_terms import light_terms
 from tracer.material_terms import material_terms
-from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE, Scene
+from tracer.scene import BOX, CAPSULE, FRUSTUM, PERSPECTIVE, SPHERE, Scene
 
 MESH_OBJECT = 4  # object kind of a mesh instance (analytic kinds are tracer.scene's)
+#: Deepest nesting of transparent objects a ray keeps track of (the kernel's IOR stack).
+MAX_MEDIA = 8
+#: A triangle is degenerate when |e1 x e2| <= ZERO_AREA * longest_edge^2 (as usd_io.geometry drops them).
+ZERO_AREA = 1e-12
 
 Packed = namedtuple("Packed", [
     # objects (top level)
@@ -35,6 +39,12 @@ Packed = namedtuple("Packed", [
     # camera: eye, right, up, forward (4,3) and focal, h_ap, v_ap, h_off, v_off, projection
     "cam_vecs", "cam_params",
 ])
+
+#: The transparent objects containing the camera rays' origins: K sets (outermost first) of object ids
+#: (K, MAX_MEDIA) and their iors, their sizes (K,), and which set each sample uses (H*n, W*n), or
+#: (1, 1) when every sample uses set 0. Kept out of `Packed`: the kernel passes Packed by value to
+#: every traversal, and each field there costs (4 more fields were 5 % of the demo's trace time).
+CameraMedia = namedtuple("CameraMedia", "media mior nmedia map")
 
 
 def _object_bounds(kind: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -61,7 +71,17 @@ def _world_bounds(xform: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np
     return wlo - pad, whi + pad
 
 
-def pack(scene: Scene) -> Packed:
+def degenerate_triangles(v: np.ndarray) -> np.ndarray:
+    """(T,) mask of the zero-area triangles of v (T,3,3): collinear corners, repeated vertices, needles."""
+    e0, e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0], v[:, 2] - v[:, 1]
+    area2 = np.linalg.norm(np.cross(e0, e1), axis=1)
+    longest2 = np.max([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)], axis=0)
+    return ~(area2 > ZERO_AREA * longest2)
+
+
+def pack(scene: Scene, warnings: list | None = None) -> Packed:
+    """The kernel's arrays for `scene`. Degenerate triangles are dropped (the BVH never sees them);
+    if `warnings` is a list, one message per mesh that lost triangles is appended to it."""
     shapes, meshes = scene.shapes, scene.meshes
     kinds, refs, params, xf, inv, mats, blo, bhi = [], [], [], [], [], [], [], []
     for i in range(len(shapes)):
@@ -80,12 +100,22 @@ def pack(scene: Scene) -> Packed:
     t_off = n_off = 0
     for proto in meshes.prototypes:
         v = proto.points[proto.triangles]                        # (T,3,3)
+        keep = ~degenerate_triangles(v)
+        if not np.all(keep) and warnings is not None:
+            dropped = int(np.sum(~keep))
+            warnings.append(f"mesh {proto.name}: {dropped} zero-area triangle(s) dropped"
+                            + (" (nothing left: not drawn)" if dropped == len(v) else ""))
+        if not np.any(keep):
+            proto_bounds.append(None)
+            proto_tri_off.append(t_off), proto_node_off.append(n_off)
+            continue
+        v = v[keep]
         tree = bvh.build(v.min(axis=1), v.max(axis=1))
         o = tree.order
         tri_v.append(v[o])
-        tri_n.append(proto.corner_normals[o] if proto.smooth else np.zeros_like(v))
+        tri_n.append(proto.corner_normals[keep][o] if proto.smooth else np.zeros_like(v))
         tri_s.append(np.full(len(o), 1 if proto.smooth else 0, dtype=np.uint8))
-        tri_m.append(proto.material[o])
+        tri_m.append(proto.material[keep][o])
         proto_tri_off.append(t_off), proto_node_off.append(n_off)
         bl_min.append(tree.node_min), bl_max.append(tree.node_max)
         bl_a.append(tree.node_a), bl_n.append(tree.node_n)
@@ -94,6 +124,8 @@ def pack(scene: Scene) -> Packed:
         n_off += len(tree.node_a)
     for j in range(len(meshes)):
         p = int(meshes.prototype[j])
+        if proto_bounds[p] is None:
+            continue                     # every triangle was degenerate
         wlo, whi = _world_bounds(meshes.xform[j], *proto_bounds[p])
         kinds.append(MESH_OBJECT), refs.append(p), params.append(np.zeros(4))
         xf.append(meshes.xform[j]), inv.append(meshes.inverse[j]), mats.append(-1)
@@ -111,7 +143,7 @@ def pack(scene: Scene) -> Packed:
     lt = light_terms(scene.lights)
     lights = scene.lights
     cam = scene.camera
-    return Packed(
+    packed = Packed(
         obj_kind=np.array(kinds, dtype=np.int32), obj_ref=np.array(refs, dtype=np.int32),
         obj_params=np.array(params, dtype=np.float64).reshape(n_obj, 4),
         obj_xform=np.array(xf, dtype=np.float64).reshape(n_obj, 4, 4),
@@ -134,3 +166,154 @@ def pack(scene: Scene) -> Packed:
         cam_params=np.array([cam.focal_length, cam.h_aperture, cam.v_aperture, cam.h_offset,
                              cam.v_offset, float(cam.projection)]),
     )
+    return packed
+
+
+# -- transparent objects around the camera -------------------------------------------------
+
+def transparent_objects(P: Packed) -> list[tuple[int, float]]:
+    """(object id, ior) of every object with a transparent material (a mesh: its first such triangle)."""
+    out = []
+    for obj in range(len(P.obj_kind)):
+        if P.obj_kind[obj] == MESH_OBJECT:
+            p = int(P.obj_ref[obj])
+            end = P.proto_tri_off[p + 1] if p + 1 < len(P.proto_tri_off) else len(P.tri_v)
+            m = P.tri_mat[P.proto_tri_off[p]:end]
+            tm = m[P.m_transparent[m] > 0]
+            if len(tm):
+                out.append((obj, float(P.m_ior[tm[0]])))
+        elif P.m_transparent[P.obj_material[obj]]:
+            out.append((obj, float(P.m_ior[P.obj_material[obj]])))
+    return out
+
+
+def _closed(v: np.ndarray) -> bool:
+    """Whether triangles v (T,3,3) form closed surfaces: every edge (by exact vertex position) used
+    an even number of times, by triangles that traverse it in opposite directions as often as not."""
+    pts, idx = np.unique(v.reshape(-1, 3), axis=0, return_inverse=True)
+    tri = idx.reshape(-1, 3)
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    key = np.sort(e, axis=1)
+    _, counts = np.unique(key, axis=0, return_counts=True)
+    return bool(np.all(counts % 2 == 0))
+
+
+#: Directions of the parity rays (irrational-looking, so they miss edges and vertices of ordinary meshes).
+_PARITY_DIRS = np.array([[0.5773502691896257, 0.5773502691896258, 0.5773502691896258],
+                         [-0.2672612419124244, 0.8017837257372732, -0.5345224838248488],
+                         [0.8728715609439696, -0.2182178902359924, 0.4364357804719848]])
+_PARITY_DIRS = _PARITY_DIRS + np.array([[1.3e-3, -2.9e-3, 0.7e-3], [3.1e-3, 1.7e-3, -2.3e-3],
+                                        [-1.1e-3, 2.3e-3, 1.9e-3]])
+
+
+def inside_object(P: Packed, obj: int, points: np.ndarray, closed_cache: dict | None = None) -> np.ndarray:
+    """(N,) whether world points (N,3) are strictly inside object `obj`: the implicit inside test of an
+    analytic shape in object space; for a mesh, the parity of crossings along three rays (majority),
+    and only if the mesh is closed (an open mesh contains nothing)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    inv = P.obj_inv[obj]
+    q = points @ inv[:3, :3].T + inv[:3, 3]
+    kind = int(P.obj_kind[obj])
+    p = P.obj_params[obj]
+    if kind == SPHERE:
+        return np.einsum("ij,ij->i", q, q) < p[0] * p[0]
+    if kind == BOX:
+        return np.all(np.abs(q) < p[:3], axis=1)
+    if kind == FRUSTUM:
+        rb, rt, h = p[0], p[1], p[2]
+        rz = (rt - rb) / (2.0 * h) * q[:, 2] + 0.5 * (rt + rb)
+        return (np.abs(q[:, 2]) < h) & (np.hypot(q[:, 0], q[:, 1]) < rz)
+    if kind == CAPSULE:
+        r, h = p[0], p[1]
+        z = np.clip(q[:, 2], -h, h)
+        return np.hypot(np.hypot(q[:, 0], q[:, 1]), q[:, 2] - z) < r
+    proto = int(P.obj_ref[obj])
+    end = P.proto_tri_off[proto + 1] if proto + 1 < len(P.proto_tri_off) else len(P.tri_v)
+    cache = {} if closed_cache is None else closed_cache
+    if proto not in cache:
+        cache[proto] = _closed(P.tri_v[P.proto_tri_off[proto]:end])
+    if not cache[proto]:
+        return np.zeros(len(points), dtype=bool)
+    from tracer.trace import count_crossings   # (trace imports this module)
+    odd = np.zeros(len(points), dtype=np.int64)
+    for d in _PARITY_DIRS:
+        odd += count_crossings(P, obj, points, d / np.linalg.norm(d)) % 2
+    return odd >= 2
+
+
+def containing(P: Packed, point) -> list[tuple[int, float]]:
+    """The transparent objects (id, ior) that contain the world point, outermost (largest) first."""
+    found = [(obj, ior) for obj, ior in transparent_objects(P) if inside_object(P, obj, point)[0]]
+    return sorted(found, key=lambda o: -_volume(P, o[0]))
+
+
+def _object_world_bounds(P: Packed, obj: int) -> tuple[np.ndarray, np.ndarray]:
+    if P.obj_kind[obj] == MESH_OBJECT:
+        proto = int(P.obj_ref[obj])
+        lo, hi = P.blas_min[P.proto_node_off[proto]], P.blas_max[P.proto_node_off[proto]]
+    else:
+        lo, hi = _object_bounds(int(P.obj_kind[obj]), P.obj_params[obj])
+    return _world_bounds(P.obj_xform[obj], lo, hi)
+
+
+def _volume(P: Packed, obj: int) -> float:
+    """World bounding-box volume of an object (orders nested media, outermost first)."""
+    wlo, whi = _object_world_bounds(P, obj)
+    return float(np.prod(whi - wlo))
+
+
+def no_camera_media() -> CameraMedia:
+    """Camera rays that start outside every object."""
+    return CameraMedia(np.zeros((1, MAX_MEDIA)), np.ones((1, MAX_MEDIA)), np.zeros(1, dtype=np.int64),
+                       np.zeros((1, 1), dtype=np.int32))
+
+
+def camera_media(P: Packed, scene: Scene) -> CameraMedia:
+    """The transparent objects that contain each camera ray's origin (POV-Ray's camera-ray container
+    state). Perspective: the eye. Orthographic: every sample origin on the film, with one set per
+    sample only if they differ."""
+    candidates = transparent_objects(P)
+    out = no_camera_media()
+    if not candidates:
+        return out
+    cam, s = scene.camera, scene.settings
+    if cam.projection == PERSPECTIVE:
+        origins = cam.eye.reshape(1, 3)
+    else:
+        n = s.samples_per_axis
+        x = np.arange(s.width)[None, :, None]
+        i = np.arange(n)[None, None, :]
+        x0 = ((x + (i + 0.5) / n) / s.width - 0.5).reshape(1, -1)            # (1, W*n)
+        y = np.arange(s.height)[:, None, None]
+        j = np.arange(n)[None, :, None]
+        y0 = (0.5 - (y + (j + 0.5) / n) / s.height).reshape(-1, 1)          # (H*n, 1)
+        sx = cam.h_offset + x0 * cam.h_aperture
+        sy = cam.v_offset + y0 * cam.v_aperture
+        origins = np.stack([cam.eye[k] + cam.right[k] * sx + cam.up[k] * sy for k in range(3)], axis=-1)
+        origins = origins.reshape(-1, 3)
+    order = sorted(candidates, key=lambda o: -_volume(P, o[0]))
+    inside = np.zeros((len(origins), len(order)), dtype=bool)
+    cache = {}
+    for k, (obj, _) in enumerate(order):
+        wlo, whi = _object_world_bounds(P, obj)     # prefilter by the object's world bounds
+        near = np.flatnonzero(np.all((origins >= wlo) & (origins <= whi), axis=1))
+        if len(near):
+            inside[near, k] = inside_object(P, obj, origins[near], cache)
+    if not inside.any():
+        return out
+    sets, index = np.unique(inside, axis=0, return_inverse=True)
+    k_sets = len(sets)
+    media = np.zeros((k_sets, MAX_MEDIA))
+    mior = np.ones((k_sets, MAX_MEDIA))
+    nmed = np.zeros(k_sets, dtype=np.int64)
+    for r, row in enumerate(sets):
+        ids = [order[c] for c in np.flatnonzero(row)][:MAX_MEDIA]
+        nmed[r] = len(ids)
+        for c, (obj, ior) in enumerate(ids):
+            media[r, c] = obj
+            mior[r, c] = ior
+    if k_sets == 1:
+        cam_map = np.zeros((1, 1), dtype=np.int32)
+    else:
+        cam_map = np.ascontiguousarray(index.reshape(s.height * s.samples_per_axis, -1).astype(np.int32))
+    return CameraMedia(media, mior, nmed, cam_map)

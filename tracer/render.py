@@ -9,7 +9,7 @@ import numpy as np
 
 from tracer import kernel
 from tracer.effects import Effects, analyse
-from tracer.pack import pack
+from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
 
 
@@ -23,6 +23,8 @@ class RenderStats:
     shadow_rays: int
     nonfinite_samples: int    # samples dropped for NaN/inf (0 on every scene in the suite)
     media_overflow: int       # rays nested deeper than kernel.MAX_MEDIA transparent objects
+    energy_gain: int = 0      # scattering events whose children outweigh their parent (0 always)
+    bad_rays: int = 0         # secondary rays with a zero or non-finite direction, not traced (0 always)
 
     @property
     def rays(self) -> int:
@@ -47,7 +49,7 @@ def compile_kernel(scene: Scene, packed=None) -> float:
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
     return time.perf_counter() - t0
 
 
@@ -56,24 +58,31 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     s = scene.settings
     effects = analyse(scene) if effects is None else effects
     t0 = time.perf_counter()
-    packed = pack(scene)
+    warnings = []
+    packed = pack(scene, warnings)
+    media = camera_media(packed, scene)
     t_build = time.perf_counter() - t0
     t_jit = compile_kernel(scene, packed)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image, counters)
+    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
+                       counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,
                         camera_rays=int(c[kernel.C_CAMERA]), secondary_rays=int(c[kernel.C_SECONDARY]),
                         shadow_rays=int(c[kernel.C_SHADOW]), nonfinite_samples=int(c[kernel.C_NONFINITE]),
-                        media_overflow=int(c[kernel.C_MEDIA_OVERFLOW]))
-    warnings = []
+                        media_overflow=int(c[kernel.C_MEDIA_OVERFLOW]),
+                        energy_gain=int(c[kernel.C_ENERGY_GAIN]), bad_rays=int(c[kernel.C_BAD_RAY]))
     if stats.nonfinite_samples:
         warnings.append(f"{stats.nonfinite_samples} samples were NaN or infinite and were dropped")
     if stats.media_overflow:
         warnings.append(f"{stats.media_overflow} rays entered more than {kernel.MAX_MEDIA} nested "
                         "transparent objects; the deepest were ignored")
+    if stats.energy_gain:
+        warnings.append(f"{stats.energy_gain} scattering events gained energy (a bug: please report)")
+    if stats.bad_rays:
+        warnings.append(f"{stats.bad_rays} rays had a zero or non-finite direction and were not traced")
     return RenderResult(image=image, effects=effects, stats=stats, warnings=tuple(warnings))

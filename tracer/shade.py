@@ -1,9 +1,11 @@
 """Local shading, shadow transmission, Fresnel and Snell: the formulas of docs/shading.md.
 
 Spawned rays start at the hit point moved along the geometric normal, to the side
-the new ray leaves on, by OFFSET times the point's rounding-error scale (the
-largest row sum |M||p| of its transform): a relative offset that follows the
-magnitude of the coordinates, never a fixed epsilon (reference/numerics.md §3).
+the new ray leaves on, by OFFSET times the point's rounding-error scale
+(`tracer.trace.surface`: the magnitudes the point was computed from, through its
+transform): a relative offset that follows the magnitude of the coordinates and
+of the primitive, never a fixed epsilon (reference/numerics.md §3). Shadow rays
+that cross a transparent surface are spawned again on its far side the same way.
 """
 
 import math
@@ -11,11 +13,15 @@ import math
 from numba import njit
 
 from tracer.pack import MESH_OBJECT
-from tracer.trace import closest_hit
+from tracer.trace import closest_hit, surface
 from tracer.vec import JIT, normalize3
 
-#: Relative spawn offset (about 45,000 float64 ulps of the point's magnitude).
-OFFSET = 1.0e-11
+#: Relative spawn offset: 1024 float64 ulps (2^-43 = 1.1e-13) of the point's error scale. Measured
+#: (tests/hard_cases, random shapes and needle triangles under transforms of scale ratio 1e10,
+#: sizes 1e-4 ... 1e6 at 1e7 from the origin): no self-hit down to 4.5 ulps (1e-15), self-hits at
+#: 0.45 ulps (1e-16), so this is a margin of about 200. The old 1e-11 moved rays 1e-4 at 1e7 from the
+#: origin, which showed as a shift of the internal reflections in a glass ball (demo, 5 pixels).
+OFFSET = 2.0 ** -43
 #: POV-Ray's test for a light on the far side of the surface.
 NDL_MIN = 1.0e-10
 #: Most surfaces a shadow ray passes through before it is taken as blocked.
@@ -33,9 +39,8 @@ def offset_point(px, py, pz, gx, gy, gz, err, side):
 def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
     """Fraction of light that crosses the segment: product of (1 - opacity) over every surface crossed."""
     trans = 1.0
-    tmin = 0.0
     for _ in range(MAX_SHADOW_CROSSINGS):
-        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, tmin, tmax, stack)
+        t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, tmax, stack)
         if obj < 0:
             return trans
         if P.obj_kind[obj] == MESH_OBJECT:
@@ -45,10 +50,11 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
         trans *= 1.0 - P.m_opacity[mat]
         if trans <= 0.0:
             return 0.0
-        # step past this crossing: the parameter is world distance (unit direction)
-        px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
-        scale = 1.0 + max(abs(px), abs(py), abs(pz)) + t
-        tmin = t + OFFSET * scale
+        # continue from the far side of this crossing, spawned like any other ray
+        px, py, pz, gx, gy, gz, _, _, _, _, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
+        side = 1.0 if gx * dx + gy * dy + gz * dz >= 0.0 else -1.0
+        ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+        tmax = tmax - t
     return 0.0
 
 
@@ -113,18 +119,51 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, s
 
 
 @njit(inline="always", **JIT)
-def fresnel_dielectric(cos_i, eta):
-    """Exact unpolarised Fresnel reflectance; cos_i in [0,1] on the incident side, eta = n_t / n_i.
+def _two_sum(a, b):
+    """a + b = s + e exactly (Knuth)."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
 
-    Returns (F, cos_t); F = 1 and cos_t = 0 beyond the critical angle.
+
+@njit(inline="always", **JIT)
+def _two_prod(a, b):
+    """a * b = p + e exactly (Dekker's split; no FMA, which the kernels do not contract)."""
+    p = a * b
+    c = 134217729.0 * a
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit(inline="always", **JIT)
+def fresnel_dielectric(cos_i, eta):
+    """Exact unpolarised Fresnel reflectance (pbrt-v4 FrDielectric, Mitsuba's special cases).
+
+    cos_i is the incident cosine on the side the normal faces, eta = n_t / n_i across it; a negative
+    cos_i means the ray arrives from the other side (eta is inverted, pbrt's convention); |cos_i| is
+    clamped to 1 (a dot product of unit vectors can be 1 + 2e-16). Returns (F, cos_t), cos_t >= 0:
+    F = 1 and cos_t = 0 beyond the critical angle (tested before cos_t is formed), F = 0 and
+    cos_t = cos_i when index-matched (|eta - 1| < 1e-10), F = 1 at cos_i = 0 (grazing; never 0/0).
     """
-    cos_i = min(max(cos_i, 0.0), 1.0)
+    cos_i = min(max(cos_i, -1.0), 1.0)
+    if cos_i < 0.0:
+        cos_i = -cos_i
+        eta = 1.0 / eta
     if abs(eta - 1.0) < 1e-10:
         return 0.0, cos_i
-    sin2_t = (1.0 - cos_i * cos_i) / (eta * eta)
-    if sin2_t >= 1.0:
-        return 1.0, 0.0
-    cos_t = math.sqrt(max(0.0, 1.0 - sin2_t))
+    # cos_t^2 = (eta^2 + cos_i^2 - 1) / eta^2, the numerator in double-double: near the critical angle
+    # 1 - sin^2_t cancels (1e-8 from it, 1 - sin2_t in plain float64 left F 2e-12 off)
+    a1, a2 = _two_prod(eta, eta)
+    b1, b2 = _two_prod(cos_i, cos_i)
+    s, e = _two_sum(a1, b1)
+    num = (s - 1.0) + (e + a2 + b2)
+    if num <= 0.0:
+        return 1.0, 0.0                  # total internal reflection (sin^2_t >= 1)
+    cos_t = math.sqrt(num) / eta
     if cos_i == 0.0:
         return 1.0, cos_t
     r_par = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
