@@ -186,7 +186,7 @@ def mesh_scene(w, h, spp):
     idx = np.arange(xs.size).reshape(n + 1, n + 1)
     quads = np.stack([idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]], -1).reshape(-1, 4)
     b.mesh(pts, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]), floor, name="/floor")
-    p, t = uv_sphere(240, 120, 1.0, (0.99, 1.01), np.random.default_rng(80))
+    p, t = uv_sphere(240, 120, 1.0, (1.0, 1.0), np.random.default_rng(80))
     b.mesh(p, t, red, xform=translate((-1.3, 1.0, 0.0)), name="/uvsphere")
     p, t = icosphere(5)
     b.mesh(p, t, glass, xform=translate((1.2, 1.0, 0.8)) @ scale(0.9), name="/icosphere")
@@ -199,24 +199,23 @@ def mesh_scene(w, h, spp):
 
 # -- measurement -------------------------------------------------------------------------------------
 
-def trace_seconds(kernel_mod, packed, scene, depth, repeats):
+def _runner(kernel_mod, packed, scene, depth):
+    """A function that traces the whole image once with `kernel_mod` and returns (seconds, rays)."""
     from tracer.pack import camera_media
     media = camera_media(packed, scene)
     s = scene.settings
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel_mod.N_COUNTERS), dtype=np.int64)
-    t0 = time.perf_counter()
-    kernel_mod.render_rows(packed, media, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image, counters)
-    compile_and_first = time.perf_counter() - t0
-    times = []
-    for _ in range(repeats):
+
+    def run():
         counters[:] = 0
         t0 = time.perf_counter()
-        kernel_mod.render_rows(packed, media, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image, counters)
-        times.append(time.perf_counter() - t0)
-    c = counters.sum(axis=0)
-    rays = int(c[kernel_mod.C_CAMERA] + c[kernel_mod.C_SECONDARY] + c[kernel_mod.C_SHADOW])
-    return statistics.median(times), rays, compile_and_first, image.copy()
+        kernel_mod.render_rows(packed, media, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image,
+                               counters)
+        seconds = time.perf_counter() - t0
+        c = counters.sum(axis=0)
+        return seconds, int(c[kernel_mod.C_CAMERA] + c[kernel_mod.C_SECONDARY] + c[kernel_mod.C_SHADOW])
+    return run
 
 
 def main() -> int:
@@ -237,7 +236,7 @@ def main() -> int:
     w, h = a.res
     print(f"machine: {cpu()}, Python {platform.python_version()}, numba {numba.__version__}, "
           f"{numba.get_num_threads()} threads")
-    print(f"{w}x{h}, spp {a.spp}; medians of {a.repeats} runs after one warm-up; same process\n")
+    print(f"{w}x{h}, spp {a.spp}; medians of {a.repeats} interleaved runs after one warm-up; same process\n")
     print("| scene | triangles | robust trace s | robust M rays/s | naive trace s | naive M rays/s | "
           "robust / naive |")
     print("|---|---|---|---|---|---|---|")
@@ -245,8 +244,15 @@ def main() -> int:
         scene = make(w, h, a.spp)
         packed = pack(scene)
         depth = analyse(scene).depth
-        rt, rr, _, _ = trace_seconds(robust, packed, scene, depth, a.repeats)
-        nt, nr, naive_jit, _ = trace_seconds(naive, packed, scene, depth, a.repeats)
+        run_robust = _runner(robust, packed, scene, depth)
+        run_naive = _runner(naive, packed, scene, depth)
+        run_robust(), run_naive()                     # compile (or load) and warm up
+        robust_runs, naive_runs = [], []
+        for _ in range(a.repeats):                    # interleaved, so drifts of the machine hit both
+            robust_runs.append(run_robust())
+            naive_runs.append(run_naive())
+        rt, rr = statistics.median(t for t, _ in robust_runs), robust_runs[0][1]
+        nt, nr = statistics.median(t for t, _ in naive_runs), naive_runs[0][1]
         print(f"| {name} | {len(packed.tri_v):,} | {rt:.3f} | {rr / rt / 1e6:.2f} | {nt:.3f} | "
               f"{nr / nt / 1e6:.2f} | {rt / nt:.3f} |")
     return 0

@@ -5,7 +5,12 @@ the image is the same on any thread count. A stack entry is a ray with its
 weight, its depth (bounces after the camera hit) and the list of transparent
 objects it is inside (the IOR stack of docs/shading.md, POV-Ray's rules).
 Camera rays start with the transparent objects that contain their origin
-(`tracer.pack` finds them), as POV-Ray initialises a camera ray's containers.
+(`tracer.pack.camera_media` finds them), as POV-Ray initialises a camera ray's
+containers. For analytic shapes (closed, with outward normals) the stack is kept
+consistent with the geometry: a crossing that enters a listed shape or leaves an
+unlisted one (coincident surfaces, one of them skipped by a spawn offset) does
+not change the medium, so the stack stays balanced (reference/numerics.md §4.3).
+Meshes, which may be open or wound either way, keep POV-Ray's membership rule.
 
 Invariants checked on every sample and counted (reference/numerics.md §7):
 a sample that is NaN or infinite is dropped; a scattering event whose children
@@ -64,11 +69,14 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mior0, nmed0, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
-    media0/mior0/nmed0: the transparent objects containing the ray's origin (outermost first).
-    log: (K, LOG_FIELDS) rows to record the first K rays popped (K = 0 in the render loop).
+    cm, ms: the transparent objects containing the ray's origin are set ms of cm
+    (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
+    costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
+    log: None in the render loop (Numba prunes every logging branch at compile time), or
+    (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
     """
     st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
     rr = 0.0
@@ -79,10 +87,11 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mio
     mior = scratch[1]
     new_media = scratch[2]
     new_mior = scratch[3]
-    media[:] = media0
-    mior[:] = mior0
+    for k in range(MAX_MEDIA):
+        media[k] = cm.media[ms, k]
+        mior[k] = cm.mior[ms, k]
+    nmed0 = cm.nmedia[ms]
     n_log = 0
-    max_log = log.shape[0]
     sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, nmed0, -4 + KIND_CAMERA, counters)
     if sp > 0:
         counters[C_SECONDARY] -= 1   # the camera ray is counted apart
@@ -98,7 +107,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mio
         mior[:] = st_mior[sp]
         t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
         row = -1
-        if n_log < max_log:
+        if log is not None and n_log < log.shape[0]:
             row = n_log
             n_log += 1
             lg_ = log[row]
@@ -127,7 +136,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mio
         rr += wr * lr
         rg += wg * lg
         rb += wb * lb
-        if row >= 0:
+        if log is not None and row >= 0:
             log[row, L_G], log[row, L_G + 1], log[row, L_G + 2] = gx, gy, gz
             log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
         if depth >= max_depth:
@@ -185,7 +194,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, media0, mio
             n_t = 1.0
         eta = n_t / n_i
         fres, cos_t = fresnel_dielectric(cos_i, eta)
-        if row >= 0:
+        if log is not None and row >= 0:
             log[row, L_ETA] = eta
             log[row, L_FRESNEL] = fres
         if fres >= 1.0:
@@ -243,7 +252,6 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
     # camera media: one set for every ray, or (orthographic film crossing a transparent object)
     # one per sample, indexed through cm.map (H*n, W*n)
     per_sample = cm.map.size > 1
-    no_log = np.empty((0, LOG_FIELDS))
     for y in prange(row0, row1):
         st = new_ray_stack(max_depth)
         cnt = counters[y]
@@ -269,8 +277,7 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt,
-                                           cm.media[ms], cm.mior[ms], cm.nmedia[ms], no_log)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -289,17 +296,18 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
     one log row per ray popped, in the order traced; columns L_* above.
     """
-    m = np.zeros(MAX_MEDIA)
-    mi = np.ones(MAX_MEDIA)
+    from tracer.pack import no_camera_media
+    cm = no_camera_media()
     media = list(media)[:MAX_MEDIA]
     for k, (obj, ior) in enumerate(media):
-        m[k] = obj
-        mi[k] = ior
+        cm.media[0, k] = obj
+        cm.mior[0, k] = ior
+    cm.nmedia[0] = len(media)
     log = np.full((max_rays, LOG_FIELDS), np.nan)
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, m, mi, len(media), log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters
