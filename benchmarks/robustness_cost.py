@@ -201,8 +201,10 @@ def mesh_scene(w, h, spp):
 
 def _runner(kernel_mod, packed, scene, depth):
     """A function that traces the whole image once with `kernel_mod` and returns (seconds, rays)."""
+    from tracer.effects import analyse, kernel_args
     from tracer.pack import camera_media
     media = camera_media(packed, scene)
+    fx = kernel_args(scene, packed, analyse(scene))
     s = scene.settings
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel_mod.N_COUNTERS), dtype=np.int64)
@@ -210,8 +212,8 @@ def _runner(kernel_mod, packed, scene, depth):
     def run():
         counters[:] = 0
         t0 = time.perf_counter()
-        kernel_mod.render_rows(packed, media, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image,
-                               counters)
+        kernel_mod.render_rows(packed, media, *fx, s.width, s.height, s.samples_per_axis, depth, 0, s.height,
+                               image, counters)
         seconds = time.perf_counter() - t0
         c = counters.sum(axis=0)
         return seconds, int(c[kernel_mod.C_CAMERA] + c[kernel_mod.C_SECONDARY] + c[kernel_mod.C_SHADOW])

@@ -14,6 +14,13 @@ from tracer.material_terms import material_terms
 from tracer.scene import Scene
 
 
+#: The kernel's effect arguments, in the order `tracer.kernel.render_rows` takes them after `cm`.
+#: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
+#: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
+#: and each combination is one specialisation in the on-disk cache.
+KERNEL_ARGS = ("shadows", "refraction")
+
+
 @dataclass(frozen=True)
 class Effects:
     shadows: bool
@@ -21,6 +28,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    forced: bool = False       # every effect on (`--effects all`), whatever the scene calls for
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -30,9 +38,19 @@ class Effects:
     def skipped(self) -> tuple[tuple[str, str], ...]:
         return tuple((name, why) for name, on, why in self.reasons if not on)
 
+    @property
+    def signature(self) -> tuple[str, ...]:
+        """The effects compiled into the kernel (one cached specialisation per distinct signature)."""
+        return tuple(name for name in KERNEL_ARGS if getattr(self, name))
 
-def analyse(scene: Scene) -> Effects:
-    """Derive the effect set from the materials, lights and settings of `scene`."""
+
+def analyse(scene: Scene, force_all: bool = False) -> Effects:
+    """Derive the effect set from the materials, lights and settings of `scene`.
+
+    force_all: every effect on and the full settings.max_depth (`whitted render --effects all`), for
+    comparing the specialised kernel with the general one; effects the scene does not call for then
+    run with neutral data and change no pixel.
+    """
     terms = material_terms(scene.materials)
     used = _used_materials(scene)
     transparent = bool(np.any(terms.transparent[used]))
@@ -40,7 +58,7 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
-    reasons = (
+    reasons = [
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
         ("reflection", mirror or transparent,
@@ -49,9 +67,20 @@ def analyse(scene: Scene) -> Effects:
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
-    )
+    ]
+    if force_all:
+        reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
+                   for name, on, why in reasons]
+        return Effects(shadows=True, reflection=True, refraction=True, depth=scene.settings.max_depth,
+                       reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=tuple(reasons))
+
+
+def kernel_args(scene: Scene, packed, effects: Effects) -> tuple:
+    """The effect arguments of `tracer.kernel.render_rows`, in KERNEL_ARGS order (None = off)."""
+    return (True if effects.shadows else None,
+            True if effects.refraction else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -69,12 +69,14 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
     (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
+    shadows, refraction: the effect arguments (`tracer.effects.kernel_args`): None when the scene does
+    not call for the effect, which prunes its code from this specialisation.
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
     """
@@ -131,7 +133,8 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
-        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack)
+        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
+                                         shadows)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -146,7 +149,11 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         gloss = P.m_gloss[mat]
         ex, ey, ez = reflect(dx, dy, dz, nx, ny, nz, gx, gy, gz)
         qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, 1.0)
-        if P.m_transparent[mat] == 0:
+        if refraction is None:
+            opaque = True
+        else:
+            opaque = P.m_transparent[mat] == 0
+        if opaque:
             if gloss > 0.0:
                 fr = gloss * schlick(P.m_f0[mat, 0], P.m_f90[mat, 0], cos_i)
                 fg = gloss * schlick(P.m_f0[mat, 1], P.m_f90[mat, 1], cos_i)
@@ -238,9 +245,10 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, shadows, refraction, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); shadows, refraction...: the effect
+    arguments in `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -277,7 +285,8 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, cm, ms,
+                                           None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -308,6 +317,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, True, True, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import kernel
-from tracer.effects import Effects, analyse
+from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
 
@@ -43,31 +43,41 @@ class RenderResult:
     warnings: tuple = field(default=())
 
 
-def compile_kernel(scene: Scene, packed=None) -> float:
-    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken."""
+def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None) -> float:
+    """Compile (or load from the on-disk cache) the kernel specialised for this scene's types and
+    effects; seconds taken."""
     packed = pack(scene) if packed is None else packed
+    effects = analyse(scene) if effects is None else effects
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    kernel.render_rows(packed, no_camera_media(), *kernel_args(scene, packed, effects),   # zero rows: types only
+                       1, 1, 1, 0, 0, 0, image, counters)
     return time.perf_counter() - t0
 
 
-def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int] | None = None) -> RenderResult:
-    """Render the whole image (or rows [r0, r1) of it; other rows stay black)."""
+def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int] | None = None,
+           all_effects: bool = False) -> RenderResult:
+    """Render the whole image (or rows [r0, r1) of it; other rows stay black).
+
+    effects: the effect set to compile in (default: what `tracer.effects.analyse` finds the scene
+    calls for); all_effects: every effect on (`--effects all`), for comparison.
+    """
     s = scene.settings
-    effects = analyse(scene) if effects is None else effects
+    if effects is None:
+        effects = analyse(scene, force_all=all_effects)
     t0 = time.perf_counter()
     warnings = []
     packed = pack(scene, warnings)
     media = camera_media(packed, scene)
+    fx = kernel_args(scene, packed, effects)
     t_build = time.perf_counter() - t0
-    t_jit = compile_kernel(scene, packed)
+    t_jit = compile_kernel(scene, packed, effects)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
+    kernel.render_rows(packed, media, *fx, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
                        counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)

@@ -59,11 +59,12 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
 
 
 @njit(**JIT)
-def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack):
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, shadows):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
-    v points to the viewer. Returns (r, g, b, shadow rays traced).
+    v points to the viewer. shadows: None when no light can be occluded (no shadow rays are
+    compiled in). Returns (r, g, b, shadow rays traced).
     """
     opacity = P.m_opacity[mat]
     dr = P.m_emission[mat, 0]
@@ -95,15 +96,16 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, s
         ndl = nx * lx + ny * ly + nz * lz
         if ndl <= NDL_MIN:
             continue
-        side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
-        ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
-        n_shadow += 1
-        tr = shadow_transmittance(P, ox, oy, oz, lx, ly, lz, tmax, stack)
-        if tr <= 0.0:
-            continue
-        cr *= tr
-        cg *= tr
-        cb *= tr
+        if shadows is not None:
+            side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
+            ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            n_shadow += 1
+            tr = shadow_transmittance(P, ox, oy, oz, lx, ly, lz, tmax, stack)
+            if tr <= 0.0:
+                continue
+            cr *= tr
+            cg *= tr
+            cb *= tr
         dr += ar * cr * ndl
         dg += ag * cg * ndl
         db += ab * cb * ndl

@@ -102,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _scene_options(r)
     r.add_argument("--threads", type=_positive(int), help="render threads (default: all cores)")
+    r.add_argument("--effects", choices=("auto", "all"), default="auto",
+                   help="auto: compile in only the effects the scene calls for (default); all: every effect "
+                        "on, for comparison (same image, slower)")
     r.add_argument("--engine", choices=("whitted", "povray"), default="whitted",
                    help="renderer: Whitted's own tracer, or POV-Ray on the exported SDL (default whitted)")
     r.add_argument("--timeout", type=_positive(float), default=3600.0,
@@ -221,9 +224,10 @@ def cmd_render(args, report: Reporter) -> int:
     if args.engine == "povray":
         return _render_povray(args, scene, outs, t_load, report)
     from tracer.render import render
-    result = render(scene)
+    result = render(scene, all_effects=args.effects == "all")
     fx = result.effects
-    report.info(f"effects: {', '.join(fx.active) or 'none (local shading only)'}")
+    report.info(f"effects: {', '.join(fx.active) or 'none (local shading only)'}"
+                + (" (all forced on by --effects all)" if fx.forced else ""))
     for name, why in fx.skipped:
         report.info(f"  skipped {name}: {why}")
     for w in result.warnings:
