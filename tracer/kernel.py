@@ -17,6 +17,17 @@ a sample that is NaN or infinite is dropped; a scattering event whose children
 carry more weight than the ray that caused it is an energy gain; a ray with a
 zero or non-finite direction is never traced. `trace_ray` runs the very same
 `trace_sample` for one ray and returns the whole ray tree (for the tests).
+
+Fog (`fog` argument, `tracer.fog`; None prunes it): POV-Ray's constant fog applies to
+every ray segment, camera, reflected and refracted, outside transparent objects
+(a ray whose media list is empty): out = (1 - a) fog + a k in, a = max(exp(-d/D), t),
+k = (1 - f) + f fog, d the hit distance (infinity for a miss). On the explicit stack,
+this is the invariant: the pixel is the accumulated sum plus, for every entry on
+the stack, its weight times the (fogged) radiance arriving along its ray. Popping
+a ray and fogging its segment therefore adds weight * (1 - a) fog to the sum and
+scales the weight by a k before anything behind the hit (its local shading and
+its children) is added: the fog of a segment multiplies everything behind it.
+Shadow rays are not fogged (POV-Ray's default, no media_attenuation).
 """
 
 import math
@@ -69,9 +80,10 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, fog, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
+    fog: None (no fog: pruned at compile time) or a `tracer.fog.FogArg` (module docstring).
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
     (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
@@ -120,6 +132,21 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
             lg_[L_KIND] = tag % 4
             for k in range(nmed):
                 lg_[L_MEDIA + k] = media[k]
+        if fog is not None and nmed == 0:
+            # the segment [origin, hit] (or to infinity) lies outside every transparent object
+            if fog.inv_distance == 0.0:
+                a = 1.0
+            elif obj < 0:
+                a = 0.0
+            else:
+                a = math.exp(-t * fog.inv_distance)   # directions are unit: t is the length
+            a = max(a, fog.transmit)
+            rr += wr * (1.0 - a) * fog.fog_r
+            rg += wg * (1.0 - a) * fog.fog_g
+            rb += wb * (1.0 - a) * fog.fog_b
+            wr *= a * fog.k_r
+            wg *= a * fog.k_g
+            wb *= a * fog.k_b
         if obj < 0:
             continue   # background is black
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
@@ -238,9 +265,9 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, fog, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); fog: None or `tracer.fog.FogArg`."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -277,7 +304,7 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, fog, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -289,12 +316,13 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
-    one log row per ray popped, in the order traced; columns L_* above.
+    one log row per ray popped, in the order traced; columns L_* above (weights as pushed, before
+    the fog of their segment). fog: None or `tracer.fog.FogArg` (`tracer.fog.kernel_fog`).
     """
     from tracer.pack import no_camera_media
     cm = no_camera_media()
@@ -308,6 +336,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, fog, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

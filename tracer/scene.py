@@ -326,6 +326,45 @@ class Settings:
 
 
 @dataclass(frozen=True)
+class Atmosphere:
+    """Constant exponential fog everywhere outside transparent objects (POV-Ray's ``fog_type 1``).
+
+    A ray segment of length d outside every transparent object turns the radiance `in`
+    arriving along it into
+
+        a = max(exp(-d / distance), transmit)
+        out = (1 - a) * color + a * ((1 - filter) + filter * color) * in
+
+    (POV-Ray's rgbft fog colour: `filter` tints what is seen through the fog by the fog
+    colour, `transmit` is the least share of it that always gets through). A ray that
+    hits nothing has d = infinity: out = (1 - transmit) * color (the background is black).
+    Shadow rays are not fogged. docs/shading.md, "Fog", has the SDL.
+    """
+
+    distance: float                  # D > 0: the length over which the fog thins light by 1/e
+    color: np.ndarray                # (3,) linear Rec.709, >= 0
+    filter: float = 0.0              # in [0, 1]
+    transmit: float = 0.0            # in [0, 1]
+    name: str = "fog"                # where it came from (for messages)
+
+    def __post_init__(self):
+        where = f"atmosphere {self.name}"
+        d = float(self.distance)
+        if not (np.isfinite(d) and d > 0):
+            raise SceneError(f"{where}: distance must be positive and finite, got {self.distance!r}")
+        object.__setattr__(self, "distance", d)
+        color = _frozen(f"{where}: color", self.color, np.float64, (3,))
+        if np.any(color < 0):
+            raise SceneError(f"{where}: color must be >= 0, got {tuple(float(c) for c in color)}")
+        object.__setattr__(self, "color", color)
+        for key in ("filter", "transmit"):
+            v = float(getattr(self, key))
+            if not (np.isfinite(v) and 0.0 <= v <= 1.0):
+                raise SceneError(f"{where}: {key} must be in [0, 1], got {getattr(self, key)!r}")
+            object.__setattr__(self, key, v)
+
+
+@dataclass(frozen=True)
 class Scene:
     """Everything one frame needs: camera, geometry, materials, lights, settings, provenance."""
 
@@ -339,8 +378,11 @@ class Scene:
     frame: float | None = None       # time code, None = Default
     up_axis: str = "Y"
     meters_per_unit: float = 0.01
+    atmosphere: Atmosphere | None = None   # fog, or None (no fog)
 
     def __post_init__(self):
+        if self.atmosphere is not None and not isinstance(self.atmosphere, Atmosphere):
+            raise SceneError(f"atmosphere: expected a tracer.scene.Atmosphere or None, got {type(self.atmosphere).__name__}")
         nm = len(self.materials)
         _check_index("shapes.material", self.shapes.material, nm)
         for p in self.meshes.prototypes:

@@ -1,0 +1,53 @@
+"""The fog argument of the kernel: POV-Ray's constant fog (``fog_type 1``), applied per ray segment.
+
+What: `tracer.scene.Atmosphere` (distance D, colour, filter f, transmit t) as the
+one extra kernel argument `fog` (docs/shading.md, "Fog"). For a segment of
+length d outside every transparent object,
+
+    a = max(exp(-d/D), t),   out = (1 - a) fog + a ((1 - f) + f fog) in,
+
+with d = infinity for a ray that hits nothing. Why a separate argument: a scene
+without fog passes None, and Numba prunes every fog branch of the kernel at
+compile time, so fog costs nothing where it is off (the specialisation
+convention of tracer/kernel.py); the fields are plain floats so the kernel
+reads them without indexing.
+
+The values are precomputed here: `inv_distance` = 1/D (0 for the neutral fog),
+`k*` = (1 - f) + f fog per channel (what multiplies the light seen through
+the fog), `transmit` = t.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+from tracer.scene import Scene
+
+#: The kernel's fog argument (all float64).
+FogArg = namedtuple("FogArg", ["inv_distance", "fog_r", "fog_g", "fog_b", "k_r", "k_g", "k_b", "transmit"])
+
+
+def kernel_fog(scene: Scene, packed=None, force: bool = False) -> FogArg | None:
+    """The kernel's `fog` argument: None when the scene has no fog; with `force`, a neutral
+    fog (infinite distance, colour 0, no filter) that changes no pixel, bit for bit."""
+    atm = scene.atmosphere
+    if atm is None:
+        if not force:
+            return None
+        return FogArg(0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0)
+    f = atm.filter
+    c = [float(v) for v in atm.color]
+    k = [(1.0 - f) + f * v for v in c]
+    return FogArg(1.0 / atm.distance, c[0], c[1], c[2], k[0], k[1], k[2], float(atm.transmit))
+
+
+def fog_transmittance(fog: FogArg, d: float) -> float:
+    """The share `a` of a segment of length d (math.inf for a miss) that passes (Python reference)."""
+    import math
+    if fog.inv_distance == 0.0:
+        e = 1.0
+    elif math.isinf(d):
+        e = 0.0
+    else:
+        e = math.exp(-d * fog.inv_distance)
+    return max(e, fog.transmit)
