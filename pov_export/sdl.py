@@ -11,6 +11,7 @@ import os
 import re
 from pathlib import Path
 
+from pov_export.atmosphere import fog_sdl
 from pov_export.bounds import scene_bounds
 from pov_export.camera import camera_sdl
 from pov_export.checks import scene_warnings
@@ -61,6 +62,7 @@ def scene_to_sdl(scene: Scene, *, source_note: str = "") -> str:
     sections = [
         _header(scene, source_note),
         PREAMBLE.format(trace_level=scene.settings.max_depth + 1),
+        fog_sdl(scene),
         camera_sdl(scene.camera),
         lights_sdl(scene, scene_bounds(scene)),
         materials_text,

@@ -81,8 +81,11 @@ def shell_around_camera(scene: Scene, materials: list[MaterialRef]) -> set[int]:
     exit-face reflections. Written as ``difference { shape, shape shrunk by SHELL }``
     the surface seen from inside moves by 1e-9 of its size and contains no camera.
     All shapes are convex and centred, so the shrunk copy lies inside the original.
+    Fog scenes need the same: POV-Ray computes no fog for a ray inside a non-hollow
+    object, and the tracer fogs every segment outside transparent objects (`hollow`
+    would do for fog alone, but not for the Fresnel above; one rule serves both).
     """
-    if not any(m.interior for m in materials):
+    if scene.atmosphere is None and not any(m.interior for m in materials):
         return set()
     return {i for i in enclosing_camera(scene) if not materials[int(scene.shapes.material[i])].interior}
 
