@@ -2,7 +2,8 @@
 
 Geometry comes first (a broken transform is reported at the prim that has
 it), then the world bounds (for the default camera and the lights' fade
-distance), the camera, the lights (the default light needs the camera).
+distance), the camera, the lights (the default light needs the camera), the fog (from the
+stage's RenderSettings prim, `usd_io.atmosphere`).
 Everything is read at one `Usd.TimeCode`; any USD error met on the way, or a
 scene invariant broken, becomes a UsdLoadError naming the file.
 """
@@ -16,6 +17,7 @@ from pxr import Gf, Tf, Usd, UsdGeom
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
+from usd_io.atmosphere import read_fog
 from usd_io.camera import choose_camera
 from usd_io.emit import GeometryEmitter
 from usd_io.lights import add_default_light, add_lights
@@ -70,7 +72,8 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     add_lights(found.lights, time, transforms, builder, fade, report)
     if builder.light_count == 0:
         add_default_light(scene_camera, builder, fade, report, unsupported_only=bool(found.lights))
-    scene = builder.build(scene_camera, settings, source=source,
+    atmosphere = read_fog(stage, time, report)
+    scene = builder.build(scene_camera, settings, source=source, atmosphere=atmosphere,
                           frame=None if time.IsDefault() else time.GetValue(),
                           up_axis=str(UsdGeom.GetStageUpAxis(stage)),
                           meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)))
