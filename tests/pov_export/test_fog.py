@@ -103,3 +103,36 @@ def test_povray_fogs_the_reflected_segment_and_not_the_inside_of_glass():
     for px, want in ((1, via_mirror), (6, via_glass)):
         np.testing.assert_allclose(ours[H // 2, px], want, rtol=1e-9)
         assert_close(result.image[H // 2, px], want)
+
+
+@needs_povray
+def test_povray_fogs_inside_an_opaque_room_around_the_camera():
+    """The room is written as a shell: without it POV-Ray would put every camera ray inside a
+    non-hollow object and compute no fog at all (the wall would be 0.8, unfogged). The wall is
+    emissive: the room would shadow any light outside it."""
+    b = SceneBuilder()
+    m = b.material("glow", diffuse=(0, 0, 0), emissive=(0.8, 0.8, 0.8))
+    black = b.material("room", diffuse=(0, 0, 0), use_specular_workflow=True, specular=(0, 0, 0))
+    _quad(b, m)
+    b.sphere((0, 0, 0), 50.0, black, name="/room")
+    scene = b.build(_camera(), Settings(W, H, 1, 0), atmosphere=Atmosphere(2.0, FOG))
+    result = render_povray(scene, threads=1)
+    assert unexpected_warnings(result) == []
+    want = _expected(3.0, 2.0, FOG, 0, 0, (0.8, 0.8, 0.8))
+    assert_close(result.image[H // 2, W // 2], want)
+    np.testing.assert_allclose(render(scene).image[H // 2, W // 2], want, rtol=1e-12)
+
+
+@needs_povray
+def test_povray_and_the_tracer_do_not_fog_while_the_camera_is_inside_glass():
+    b = SceneBuilder()
+    glass = b.material("glass", diffuse=(1, 1, 1), opacity=0.0, ior=1.0, roughness=0.0)
+    glow = b.material("glow", diffuse=(0, 0, 0), emissive=(1.5, 1.0, 0.5))
+    _quad(b, glow, z=-6.0, half=9.0, name="/glow")
+    b.box((9.0, 9.0, 4.0), material=glass, name="/block")          # z in [-4, 4], around the camera at z = 3
+    scene = b.build(_camera(), Settings(W, H, 1, 3), atmosphere=Atmosphere(2.0, FOG))
+    want = _expected(2.0, 2.0, FOG, 0, 0, (1.5, 1.0, 0.5))           # only the block exit -> wall segment
+    result = render_povray(scene, threads=1)
+    assert unexpected_warnings(result) == []
+    assert_close(result.image[H // 2, W // 2], want)
+    np.testing.assert_allclose(render(scene).image[H // 2, W // 2], want, rtol=1e-9)
