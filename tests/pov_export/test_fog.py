@@ -136,3 +136,22 @@ def test_povray_and_the_tracer_do_not_fog_while_the_camera_is_inside_glass():
     assert unexpected_warnings(result) == []
     assert_close(result.image[H // 2, W // 2], want)
     np.testing.assert_allclose(render(scene).image[H // 2, W // 2], want, rtol=1e-9)
+
+
+@needs_povray
+@pytest.mark.parametrize("depth", [0, 1, 2])
+def test_a_path_cut_off_by_the_depth_bound_is_black_not_fogged(depth):
+    """Two facing perfect mirrors (z = 0 and z = 4, camera at z = 3 between them): the k-th
+    segment is fogged, the ray the depth bound does not trace contributes nothing, in both."""
+    b = SceneBuilder()
+    mirror = b.material("mirror", diffuse=(1, 1, 1), metallic=1.0, roughness=0.0)
+    _quad(b, mirror, z=0.0, half=5.0, name="/m0")
+    _quad(b, mirror, z=4.0, half=5.0, name="/m1")
+    scene = b.build(_camera(), Settings(W, H, 1, depth), atmosphere=Atmosphere(2.0, FOG))
+    want, through = np.zeros(3), 1.0
+    for d in [3.0] + [4.0] * depth:            # the segments traced: camera ray, then `depth` bounces
+        a = math.exp(-d / 2.0)
+        want += through * (1 - a) * np.asarray(FOG)
+        through *= a                            # R = 1
+    np.testing.assert_allclose(render(scene).image[H // 2, W // 2], want, rtol=1e-9)
+    assert_close(render_povray(scene, threads=1).image[H // 2, W // 2], want)

@@ -169,3 +169,9 @@ def test_atmosphere_is_validated(kw, problem):
     with pytest.raises(SceneError) as info:
         Atmosphere(**args)
     assert problem in str(info.value) and "/Render/settings" in str(info.value)
+
+
+def test_scene_atmosphere_must_be_an_atmosphere():
+    scene = _matte_wall_scene(None)
+    with pytest.raises(SceneError, match="atmosphere"):
+        scene.replace(atmosphere=(2.0, FOG))
