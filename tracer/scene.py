@@ -382,7 +382,8 @@ class Scene:
 
     def __post_init__(self):
         if self.atmosphere is not None and not isinstance(self.atmosphere, Atmosphere):
-            raise SceneError(f"atmosphere: expected a tracer.scene.Atmosphere or None, got {type(self.atmosphere).__name__}")
+            raise SceneError("atmosphere: expected a tracer.scene.Atmosphere or None, "
+                             f"got {type(self.atmosphere).__name__}")
         nm = len(self.materials)
         _check_index("shapes.material", self.shapes.material, nm)
         for p in self.meshes.prototypes:
