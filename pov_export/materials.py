@@ -44,11 +44,12 @@ class MaterialRef:
 def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[MaterialRef]]:
     """SDL declaring every material of the scene, and one `MaterialRef` per material row."""
     terms = material_terms(scene.materials)
+    ambient = scene.environment is not None   # the dome's ambient term: finish ambient = diffuse
     blocks, refs = [], []
     for i, source in enumerate(scene.materials.names):
         tex = names.identifier("T", source)
         interior = names.identifier("I", source) if terms.transparent[i] else None
-        lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i)};"]
+        lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i, ambient)};"]
         if interior:
             lines.append(f"#declare {interior} = interior {{ ior {num(terms.ior[i])} }};")
         blocks.append("\n".join(lines))
@@ -61,18 +62,18 @@ def needs_layers(terms: MaterialTerms, i: int) -> bool:
     return bool(terms.opacity[i] > 0 and np.any((terms.emission[i] > 0) & (terms.albedo[i] <= 0)))
 
 
-def _texture(terms: MaterialTerms, i: int) -> str:
-    return _layered_texture(terms, i) if needs_layers(terms, i) else _single_texture(terms, i)
+def _texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
+    return _layered_texture(terms, i, ambient) if needs_layers(terms, i) else _single_texture(terms, i, ambient)
 
 
-def _single_texture(terms: MaterialTerms, i: int) -> str:
+def _single_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
     rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
     emission = np.divide(e, rho, out=np.zeros(3), where=rho > 0) if op > 0 else np.zeros(3)
-    finish = _finish(terms, i, diffuse=1.0, highlight_scale=1.0, emission=emission)
+    finish = _finish(terms, i, diffuse=1.0, highlight_scale=1.0, emission=emission, ambient=ambient)
     return f"texture {{ pigment {{ rgbt {vec([*rho, 1.0 - op])} }} {finish} }}"
 
 
-def _layered_texture(terms: MaterialTerms, i: int) -> str:
+def _layered_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
     """Two layers for emission with rho = 0 somewhere (opacity > 0).
 
     Top layer: pigment rgbt <2e, t> with t = 1 - opacity/2, finish emission 1,
@@ -84,13 +85,18 @@ def _layered_texture(terms: MaterialTerms, i: int) -> str:
     rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
     t = 1.0 - 0.5 * op
     top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
-    finish = _finish(terms, i, diffuse=2.0, highlight_scale=1.0 / t, emission=np.zeros(3))
+    finish = _finish(terms, i, diffuse=2.0, highlight_scale=1.0 / t, emission=np.zeros(3), ambient=ambient)
     bottom = f"texture {{ pigment {{ rgbt {vec([*rho, (1.0 - op) / t])} }} {finish} }}"
     return f"{bottom}\n  {top}"  # POV-Ray stacks later textures on top of earlier ones
 
 
-def _finish(terms: MaterialTerms, i: int, *, diffuse: float, highlight_scale: float, emission) -> str:
+def _finish(terms: MaterialTerms, i: int, *, diffuse: float, highlight_scale: float, emission,
+            ambient: bool = False) -> str:
+    """ambient: the scene has a dome; POV-Ray's ambient (ambient * ambient_light * pigment, weighted
+    like diffuse) must equal the tracer's rho * Lbar, so the finish's ambient equals its diffuse."""
     parts = [f"diffuse {num(diffuse)}"]
+    if ambient:
+        parts.insert(0, f"ambient {num(diffuse)}")
     ks = float(terms.highlight[i]) * highlight_scale
     if ks > 0:
         parts.append(f"specular {num(ks)} roughness {num(1.0 / float(terms.exponent[i]))}")

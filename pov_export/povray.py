@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from pov_export import sandbox
+from pov_export.environment import environment_files, write_files
 from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
 from tracer.scene import Scene
 
@@ -113,9 +114,12 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
     if foreign:  # cannot happen unless pov_export.names is broken; never run such a file
         raise PovrayFailed(f"refusing to run SDL with directives the writer does not emit: {foreign}")
     kept = write_text_atomic(keep_sdl, sdl) if keep_sdl is not None else None
+    if kept is not None:
+        write_files(environment_files(scene), kept.parent)   # the images it reads, beside it
     n = scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
-                                             threads=threads, timeout=timeout, workdir=workdir, executable=exe)
+                                             threads=threads, timeout=timeout, workdir=workdir, executable=exe,
+                                             files=environment_files(scene))
     image = box_downsample(raw, n)
     return PovResult(image, trace, wall, kept, command, log)
 
@@ -130,8 +134,11 @@ def box_downsample(image: np.ndarray, n: int) -> np.ndarray:
 
 
 def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, timeout: float = 600,
-            workdir=None, executable: str | None = None):
+            workdir=None, executable: str | None = None, files: dict | None = None):
     """Render SDL text at width x height in a fresh temporary directory (removed afterwards).
+
+    files: images the SDL reads, {file name: linear (H, W, 3) pixels}, written into that directory
+    as float EXR (the only place the sandboxed POV-Ray may read).
 
     Returns (image float32 HxWx3, trace_seconds, wall_seconds, command, log).
     """
@@ -141,6 +148,7 @@ def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, ti
         tmp = os.path.realpath(tmp)
         (Path(tmp) / "scene.pov").write_text(sdl, encoding="ascii")
         (Path(tmp) / "povray.ini").write_text("", encoding="ascii")
+        write_files(files or {}, tmp)
         conf = Path(tmp) / ".povray" / "3.7"
         conf.mkdir(parents=True)
         (conf / "povray.conf").write_text(_USER_CONF.format(workdir=tmp), encoding="ascii")

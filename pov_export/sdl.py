@@ -14,6 +14,9 @@ from pathlib import Path
 from pov_export.bounds import scene_bounds
 from pov_export.camera import camera_sdl
 from pov_export.checks import scene_warnings
+from pov_export.environment import (ENV_FILE, ambient_light, env_file_for, environment_files, environment_sdl,
+                                    write_files)
+from pov_export.literals import rgb
 from pov_export.lights import lights_sdl
 from pov_export.materials import declare_materials
 from pov_export.meshes import meshes_sdl
@@ -26,9 +29,8 @@ from tracer.scene import Scene
 OWN_DIRECTIVES = ("version", "declare", "default")
 
 PREAMBLE = """#version 3.7;
-global_settings {{ assumed_gamma 1.0 max_trace_level {trace_level} adc_bailout 0 ambient_light rgb 0 }}
-#default {{ finish {{ ambient 0 emission 0 diffuse 1 specular 0 phong 0 reflection 0 }} }}
-background {{ rgb 0 }}"""
+global_settings {{ assumed_gamma 1.0 max_trace_level {trace_level} adc_bailout 0 ambient_light {ambient} }}
+#default {{ finish {{ ambient 0 emission 0 diffuse 1 specular 0 phong 0 reflection 0 }} }}"""
 
 
 def _generator() -> str:
@@ -53,14 +55,16 @@ def _header(scene: Scene, source_note: str) -> str:
     return "\n".join(f"// {comment(line)}" for line in lines)
 
 
-def scene_to_sdl(scene: Scene, *, source_note: str = "") -> str:
-    """The whole scene as SDL text (see the module docstring)."""
+def scene_to_sdl(scene: Scene, *, source_note: str = "", env_file: str = ENV_FILE) -> str:
+    """The whole scene as SDL text (see the module docstring). env_file: the name the SDL reads a
+    latlong dome's texels from (`pov_export.environment.environment_files` gives the pixels)."""
     names = NameTable()
     materials_text, materials = declare_materials(scene, names)
     prototypes, instances = meshes_sdl(scene, names, materials)
     sections = [
         _header(scene, source_note),
-        PREAMBLE.format(trace_level=scene.settings.max_depth + 1),
+        PREAMBLE.format(trace_level=scene.settings.max_depth + 1, ambient=rgb(ambient_light(scene))),
+        environment_sdl(scene, env_file),
         camera_sdl(scene.camera),
         lights_sdl(scene, scene_bounds(scene)),
         materials_text,
@@ -78,8 +82,11 @@ def export_warnings(scene: Scene) -> list[str]:
 
 
 def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
-    """Write the SDL to `path` atomically (temporary file in the same directory, then rename)."""
-    return write_text_atomic(path, scene_to_sdl(scene, source_note=source_note))
+    """Write the SDL to `path` atomically (temporary file in the same directory, then rename), and
+    beside it the image files it reads (a latlong dome: ``<stem>.env.exr``, float EXR)."""
+    env_file = env_file_for(path)
+    write_files(environment_files(scene, env_file), Path(path).parent)
+    return write_text_atomic(path, scene_to_sdl(scene, source_note=source_note, env_file=env_file))
 
 
 def write_text_atomic(path, text: str) -> Path:

@@ -71,6 +71,7 @@ class SceneBuilder:
         self._prototypes: list[S.MeshPrototype] = []
         self._instances: list[tuple] = []
         self._lights: list[dict] = []
+        self._environment: S.Environment | None = None
 
     # -- materials --------------------------------------------------------
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
@@ -151,6 +152,18 @@ class SceneBuilder:
     def light_count(self) -> int:
         return len(self._lights)
 
+    # -- environment (DomeLight) ------------------------------------------
+    def environment(self, radiance=(1, 1, 1), texture=None, texture_path="", rotation=None,
+                    name="environment") -> S.Environment:
+        """Set the scene's one environment (a later call replaces it; usd_io warns about extra domes)."""
+        self._environment = S.Environment(radiance=radiance, texture=texture, texture_path=texture_path,
+                                          rotation=np.eye(3) if rotation is None else rotation, name=name)
+        return self._environment
+
+    @property
+    def has_environment(self) -> bool:
+        return self._environment is not None
+
     # -- freeze -----------------------------------------------------------
     def build(self, camera: S.Camera, settings: S.Settings | None = None, **scene_kw) -> S.Scene:
         if not self._materials:
@@ -182,5 +195,6 @@ class SceneBuilder:
                 names=[l["name"] for l in L])
         else:
             lights = S.Lights.empty()
+        scene_kw.setdefault("environment", self._environment)
         return S.Scene(camera=camera, shapes=shapes, meshes=meshes, materials=materials, lights=lights,
                        settings=settings or S.Settings(), **scene_kw)

@@ -21,6 +21,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    environment: bool = False  # a DomeLight: escaping rays see it, local shading adds rho * Lbar
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -40,6 +41,11 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    env = scene.environment
+    environment = env is not None
+    env_why = ("no DomeLight" if env is None else
+               f"DomeLight {env.name}: latlong {env.texture_path}, ambient Lbar" if env.texture is not None else
+               f"DomeLight {env.name}: constant colour, ambient Lbar")
     reasons = (
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -49,9 +55,10 @@ def analyse(scene: Scene) -> Effects:
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
+        ("environment", environment, env_why),
     )
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=reasons, environment=environment)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.environment import env_radiance
 from tracer.pack import MAX_MEDIA, MESH_OBJECT
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
@@ -69,11 +70,13 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, env, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
-    (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
+    (`tracer.pack.CameraMedia`, outermost first). env: None (no DomeLight; escaping rays are black)
+    or `tracer.environment.EnvKernel` (escaping rays return its radiance, local shading adds its
+    ambient term; pruned at compile time when None). Indices, not views: a view of a shared array
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
@@ -121,7 +124,12 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
             for k in range(nmed):
                 lg_[L_MEDIA + k] = media[k]
         if obj < 0:
-            continue   # background is black
+            if env is not None:   # the ray escapes: the environment's radiance (else black)
+                er, eg, eb = env_radiance(env, dx, dy, dz)
+                rr += wr * er
+                rg += wg * eg
+                rb += wb * eb
+            continue
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
         entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
         # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
@@ -131,7 +139,8 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
-        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack)
+        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
+                                         env)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -238,9 +247,10 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, env, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); env: the environment or None
+    (`tracer.environment.kernel_environment`)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -277,7 +287,7 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, env, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -289,11 +299,12 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, env=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
-    (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
+    (`tracer.pack.containing(P, origin)` finds them). env: the environment
+    (`tracer.environment.kernel_environment`) or None. Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
     one log row per ray popped, in the order traced; columns L_* above.
     """
     from tracer.pack import no_camera_media
@@ -308,6 +319,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, env, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

@@ -295,6 +295,63 @@ class Lights:
 
 
 @dataclass(frozen=True)
+class Environment:
+    """The environment a DomeLight describes: what every escaping ray sees, and the ambient term.
+
+    radiance: L = intensity * 2^exposure * color * blackbody (normalize is ignored for domes).
+    texture: None (a constant dome of radiance L) or a latlong map (H, W, 3) of linear float RGB,
+    OpenEXR's convention in the dome's frame: column u = 0 faces -Z, u = 1/4 faces +X, the top
+    row +Y; texel (row i, column j) is centred at u = (j + 0.5)/W, polar angle (i + 0.5) pi/H.
+    The radiance in a direction is L times the bilinearly interpolated texel
+    (`tracer.environment.env_radiance`). texture_path: the file it came from (messages, export).
+    rotation: dome frame -> world (3x3, orthogonal; pole axis and the dome's xform folded in).
+    mean_radiance: Lbar, the solid-angle-weighted mean of L * texture over the sphere (each
+    texel weighted by the exact solid angle of its latitude band), computed here once: the
+    ambient term of docs/shading.md uses it in both renderers.
+    """
+
+    radiance: np.ndarray
+    texture: np.ndarray | None = None
+    texture_path: str = ""
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    name: str = "environment"
+    mean_radiance: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "radiance", _frozen(f"environment {self.name}: radiance", self.radiance,
+                                                     np.float64, (3,)))
+        if np.any(self.radiance < 0):
+            raise SceneError(f"environment {self.name}: negative radiance {tuple(self.radiance)}")
+        object.__setattr__(self, "rotation", _frozen(f"environment {self.name}: rotation", self.rotation,
+                                                     np.float64, (3, 3)))
+        if not np.allclose(self.rotation.T @ self.rotation, np.eye(3), rtol=0.0, atol=1e-6):
+            raise SceneError(f"environment {self.name}: rotation is not orthogonal")
+        if self.texture is not None:
+            tex = _frozen(f"environment {self.name}: texture {self.texture_path}", self.texture, np.float32,
+                          (None, None, 3))
+            if tex.shape[0] < 1 or tex.shape[1] < 1:
+                raise SceneError(f"environment {self.name}: texture {self.texture_path} is empty")
+            if np.any(tex < 0):
+                raise SceneError(f"environment {self.name}: texture {self.texture_path} has negative texels")
+            object.__setattr__(self, "texture", tex)
+            mean = self.radiance * latlong_mean(tex)
+        else:
+            mean = self.radiance
+        object.__setattr__(self, "mean_radiance", _frozen(f"environment {self.name}: mean radiance", mean,
+                                                          np.float64, (3,)))
+
+
+def latlong_mean(texture: np.ndarray) -> np.ndarray:
+    """Solid-angle-weighted mean (3,) of a latlong map (H, W, 3): row i covers polar angles
+    [i pi/H, (i+1) pi/H], solid angle 2 pi (cos(i pi/H) - cos((i+1) pi/H)) / W per texel."""
+    h = texture.shape[0]
+    edges = np.cos(np.arange(h + 1) * np.pi / h)
+    band = (edges[:-1] - edges[1:]) / 2.0          # share of the sphere per row; sums to 1
+    rows = texture.astype(np.float64).mean(axis=1)  # (H, 3) mean over each row
+    return band @ rows / band.sum()
+
+
+@dataclass(frozen=True)
 class Settings:
     """Everything that changes pixels apart from the scene content.
 
@@ -339,12 +396,15 @@ class Scene:
     frame: float | None = None       # time code, None = Default
     up_axis: str = "Y"
     meters_per_unit: float = 0.01
+    environment: Environment | None = None   # a DomeLight; None: escaping rays are black, no ambient
 
     def __post_init__(self):
         nm = len(self.materials)
         _check_index("shapes.material", self.shapes.material, nm)
         for p in self.meshes.prototypes:
             _check_index(f"mesh {p.name}: material", p.material, nm)
+        if self.environment is not None and not isinstance(self.environment, Environment):
+            raise SceneError("environment: expected a tracer.scene.Environment or None")
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields replaced (dataclasses.replace, re-validated)."""

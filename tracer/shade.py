@@ -59,11 +59,13 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
 
 
 @njit(**JIT)
-def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack):
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, env):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
-    v points to the viewer. Returns (r, g, b, shadow rays traced).
+    v points to the viewer. env: None, or the environment (`tracer.environment.EnvKernel`), whose
+    unshadowed ambient term rho * Lbar joins the diffuse sum (so it is weighted by opacity, as
+    POV-Ray's ambient is by 1 - transmit). Returns (r, g, b, shadow rays traced).
     """
     opacity = P.m_opacity[mat]
     dr = P.m_emission[mat, 0]
@@ -76,6 +78,10 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, s
     spec_g = 0.0
     spec_b = 0.0
     n_shadow = 0
+    if env is not None:
+        dr += ar * env.mean[0]
+        dg += ag * env.mean[1]
+        db += ab * env.mean[2]
     for li in range(P.l_kind.shape[0]):
         if P.l_kind[li] == 0:
             lx, ly, lz = P.l_pos[li, 0] - px, P.l_pos[li, 1] - py, P.l_pos[li, 2] - pz

@@ -13,6 +13,17 @@ copied and applied later by `tracer.light_terms`, with the light's size.
   radius = inputs:radius times the transform's scale (a non-uniform scale is
   warned and its geometric mean used).
 - DistantLight: travels along the light's -Z axis in world; angle in radians.
+- DomeLight / DomeLight_1: the scene's environment (`tracer.scene.Environment`):
+  radiance L as above (normalize is ignored for domes, as UsdLux says), an
+  optional latlong texture (inputs:texture:file, resolved relative to the layer
+  that authors it, decoded once through `tracer.image.read_image`), and the
+  dome's orientation: the rotation part of its world transform (scale dropped)
+  times the pole alignment (DomeLight: top pole +Y; DomeLight_1 poleAxis Y: +Y,
+  Z: +Z by a +90 degree rotation about X, scene: the stage's upAxis). Formats other
+  than latlong/automatic, and a missing or unreadable file, are warned (naming
+  the prim and the file) and the dome keeps only its colour. A second dome is
+  warned, naming both prims, and skipped. A stage lit by a dome alone gets no
+  default light.
 - Other light types are warned once per type and skipped; so are the UsdLux
   features the shading contract does not honour (diffuse/specular multipliers,
   shaping, shadow controls, light filters and linking) when a light authors them.
@@ -22,14 +33,16 @@ copied and applied later by `tracer.light_terms`, with the light's size.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from functools import cache
 
 import numpy as np
-from pxr import Usd, UsdLux
+from pxr import Usd, UsdGeom, UsdLux
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
+from tracer.image import ImageError, read_image
 from usd_io.report import Report, UsdLoadError
 from usd_io.xforms import Transforms
 
@@ -48,10 +61,19 @@ _UNIFORM_SCALE_TOLERANCE = 1e-6
 def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
                fade_distance: float, report: Report) -> None:
     """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder."""
+    dome = None
     for prim in prims:
         path = str(prim.GetPath())
-        if prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight):
+        if prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight) or _is_dome(prim):
             _warn_unsupported_inputs(prim, time, report)
+        if _is_dome(prim):
+            if dome is not None:
+                report.warn(f"{path}: a second DomeLight (the scene already has {dome}): only one dome "
+                            "is supported, skipped")
+                continue
+            dome = path
+            add_dome(prim, time, transforms, builder, report)
+            continue
         if prim.IsA(UsdLux.SphereLight):
             world = transforms.world(prim)
             scale = _uniform_scale(world, path, report)
@@ -73,6 +95,76 @@ def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: Scene
                                   fade_distance=fade_distance, name=path)
         else:
             report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+
+
+def _is_dome(prim: Usd.Prim) -> bool:
+    return prim.IsA(UsdLux.DomeLight) or prim.IsA(UsdLux.DomeLight_1)
+
+
+#: Rotation taking the dome's +Y top pole to +Z (a right-handed +90 degrees about X).
+POLE_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+SUPPORTED_DOME_FORMATS = ("automatic", "latlong")
+
+
+def dome_rotation(prim: Usd.Prim, transforms: Transforms) -> np.ndarray:
+    """Dome frame -> world: the pole alignment, then the rotation part of the world transform."""
+    linear = transforms.world(prim)[:3, :3]
+    u, _, vt = np.linalg.svd(linear)
+    rotation = u @ vt if np.linalg.matrix_rank(linear) == 3 else np.eye(3)   # polar decomposition
+    pole = "Y"
+    if prim.IsA(UsdLux.DomeLight_1):
+        pole = str(UsdLux.DomeLight_1(prim).GetPoleAxisAttr().Get())
+        if pole == "scene":
+            pole = str(UsdGeom.GetStageUpAxis(prim.GetStage()))
+    return rotation @ (POLE_Z if pole == "Z" else np.eye(3))
+
+
+def add_dome(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
+             report: Report) -> None:
+    """The DomeLight `prim` as the scene's environment (see the module docstring)."""
+    path = str(prim.GetPath())
+    schema = UsdLux.DomeLight_1(prim) if prim.IsA(UsdLux.DomeLight_1) else UsdLux.DomeLight(prim)
+    texture, shown = _dome_texture(prim, schema, time, report)
+    if prim.GetRelationship("portals") and prim.GetRelationship("portals").GetTargets():
+        report.note("DomeLight portals are not supported (ignored)", path, noun="light")
+    builder.environment(radiance(prim, time), texture=texture, texture_path=shown,
+                        rotation=dome_rotation(prim, transforms), name=path)
+
+
+def _dome_texture(prim: Usd.Prim, schema, time: Usd.TimeCode, report: Report):
+    """(pixels (H,W,3) or None, the file's path for messages), warning about what cannot be used."""
+    path = str(prim.GetPath())
+    value = schema.GetTextureFileAttr().Get(time)
+    if value is None or not value.path:
+        return None, ""
+    fmt = str(schema.GetTextureFormatAttr().Get(time))
+    file = value.resolvedPath or _layer_relative(schema.GetTextureFileAttr(), value.path, time)
+    if fmt not in SUPPORTED_DOME_FORMATS:
+        report.warn(f"{path}: DomeLight texture format {fmt!r} is not supported (only latlong): "
+                    f"{file} ignored, the dome uses its colour")
+        return None, ""
+    try:
+        pixels = read_image(file)
+    except ImageError as exc:
+        problem = "not found" if not os.path.isfile(file) else f"unreadable ({exc})"
+        report.warn(f"{path}: DomeLight texture {file} {problem}: the dome uses its colour")
+        return None, ""
+    if not np.all(np.isfinite(pixels)):
+        report.warn(f"{path}: DomeLight texture {file} has NaN or infinite texels (set to 0)")
+    pixels = np.nan_to_num(pixels, nan=0.0, posinf=0.0, neginf=0.0)
+    if np.any(pixels < 0):
+        report.warn(f"{path}: DomeLight texture {file} has negative texels (clipped to 0)")
+    return np.maximum(pixels, 0.0), file
+
+
+def _layer_relative(attr: Usd.Attribute, asset: str, time: Usd.TimeCode) -> str:
+    """`asset` made absolute against the layer whose opinion gives the attribute's value."""
+    if os.path.isabs(asset):
+        return asset
+    for spec in attr.GetPropertyStack(time):
+        if spec.HasDefaultValue() or spec.layer.GetNumTimeSamplesForPath(spec.path):
+            return spec.layer.ComputeAbsolutePath(asset)
+    return asset
 
 
 def add_default_light(camera: S.Camera, builder: SceneBuilder, fade_distance: float, report: Report,
