@@ -63,7 +63,8 @@ def scene_to_sdl(scene: Scene, *, source_note: str = "", env_file: str = ENV_FIL
     prototypes, instances = meshes_sdl(scene, names, materials)
     sections = [
         _header(scene, source_note),
-        PREAMBLE.format(trace_level=scene.settings.max_depth + 1, ambient=rgb(ambient_light(scene))),
+        PREAMBLE.format(trace_level=scene.settings.max_depth + 1,
+                        ambient="rgb 0" if scene.environment is None else rgb(ambient_light(scene))),
         environment_sdl(scene, env_file),
         camera_sdl(scene.camera),
         lights_sdl(scene, scene_bounds(scene)),
