@@ -126,7 +126,8 @@ def test_unsupported_light_types_warn_once_per_type(load):
                                 'def SphereLight "Bulb"\n{\n}\n')
     assert lights.names == ("/Bulb",)
     assert "RectLight lights are not supported yet: /R1, /R2 (2 lights) skipped" in c.warnings
-    assert "DomeLight lights are not supported yet: /Sky (1 light) skipped" in c.warnings
+    assert not any("DomeLight" in w for w in c.warnings)     # a dome is the environment now
+    assert c.scene.environment is not None and c.scene.environment.name == "/Sky"
 
 
 def test_only_unsupported_lights_still_get_the_default_light(load):
