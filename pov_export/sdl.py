@@ -30,7 +30,8 @@ OWN_DIRECTIVES = ("version", "declare", "default")
 
 PREAMBLE = """#version 3.7;
 global_settings {{ assumed_gamma 1.0 max_trace_level {trace_level} adc_bailout 0 ambient_light {ambient} }}
-#default {{ finish {{ ambient 0 emission 0 diffuse 1 specular 0 phong 0 reflection 0 }} }}"""
+#default {{ finish {{ ambient 0 emission 0 diffuse 1 specular 0 phong 0 reflection 0 }} }}
+{environment}"""
 
 
 def _generator() -> str:
@@ -64,8 +65,8 @@ def scene_to_sdl(scene: Scene, *, source_note: str = "", env_file: str = ENV_FIL
     sections = [
         _header(scene, source_note),
         PREAMBLE.format(trace_level=scene.settings.max_depth + 1,
-                        ambient="rgb 0" if scene.environment is None else rgb(ambient_light(scene))),
-        environment_sdl(scene, env_file),
+                        ambient="rgb 0" if scene.environment is None else rgb(ambient_light(scene)),
+                        environment=environment_sdl(scene, env_file)),
         camera_sdl(scene.camera),
         lights_sdl(scene, scene_bounds(scene)),
         materials_text,

@@ -30,6 +30,12 @@ def _scene(texture=None, width=48, height=36, balls=True):
         b.sphere((-1.2, 0, -4), 0.5, matte, "/Matte")
         b.sphere((0.0, 0, -4), 0.5, mirror, "/Mirror")
         b.sphere((1.2, 0, -4), 0.5, glass, "/Glass")
+        # emission where rho = 0 in a channel (two SDL layers: ambient 2 on the bottom one), and a
+        # half-transparent matte ball (ambient weighted by opacity)
+        glow = b.material("/glow", diffuse=(0.0, 0.5, 0.5), emissive=(0.8, 0.0, 0.0), roughness=1.0)
+        veil = b.material("/veil", diffuse=(0.5, 0.5, 0.2), opacity=0.5, roughness=1.0)
+        b.sphere((-0.6, -1.0, -4), 0.4, glow, "/Glow")
+        b.sphere((0.6, 1.0, -4), 0.4, veil, "/Veil")
     b.environment(L, texture=texture, texture_path="sky.exr" if texture is not None else "",
                   rotation=rotate((0.3, 1, 0.2), 35)[:3, :3], name="/Dome")
     cam = look_at_camera((0, 0.3, 0), (0, 0, -4), focal_length=1.0, h_aperture=1.6, v_aperture=1.2)
@@ -42,7 +48,9 @@ def test_colour_dome_sdl_is_a_background_and_the_ambient_light():
     assert "ambient_light rgb <1.5, 1, 0.75> }" in sdl
     assert "sky_sphere" not in sdl
     # every finish carries ambient = diffuse (1 here): POV-Ray's ambient then equals opacity * rho * Lbar
-    assert sdl.count("finish { ambient 1 diffuse 1") == 3
+    assert sdl.count("finish { ambient 1 diffuse 1") == 4
+    assert sdl.count("finish { ambient 2 diffuse 2") == 1          # the bottom layer of /glow
+    assert "finish { diffuse 0 emission 1 }" in sdl                # its emission layer: no ambient
 
 
 def test_latlong_dome_sdl_is_a_rotated_sky_sphere_reading_float_texels(tmp_path):
