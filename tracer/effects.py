@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tracer.environment import kernel_environment
 from tracer.fog import kernel_fog
 from tracer.material_terms import material_terms
 from tracer.scene import Scene
@@ -19,7 +20,7 @@ from tracer.scene import Scene
 #: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
-KERNEL_ARGS = ("shadows", "refraction", "fog")
+KERNEL_ARGS = ("shadows", "refraction", "fog", "environment")
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,7 @@ class Effects:
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
     forced: bool = False       # every effect on (`--effects all`), whatever the scene calls for
     fog: bool = False          # scene.atmosphere is set (tracer.fog)
+    environment: bool = False  # a DomeLight: escaping rays see it, local shading adds rho * Lbar
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -61,6 +63,11 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
     fog = scene.atmosphere is not None
+    env = scene.environment
+    environment = env is not None
+    env_why = ("no DomeLight" if env is None else
+               f"DomeLight {env.name}: latlong {env.texture_path}, ambient Lbar" if env.texture is not None else
+               f"DomeLight {env.name}: constant colour, ambient Lbar")
     reasons = [
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -71,21 +78,23 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
         ("fog", fog, f"constant fog, distance {scene.atmosphere.distance:g}" if fog else "no atmosphere"),
+        ("environment", environment, env_why),
     ]
     if force_all:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
-        return Effects(shadows=True, reflection=True, refraction=True, fog=True,
+        return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
-                   depth=depth, reasons=tuple(reasons))
+                   environment=environment, depth=depth, reasons=tuple(reasons))
 
 
 def kernel_args(scene: Scene, packed, effects: Effects) -> tuple:
     """The effect arguments of `tracer.kernel.render_rows`, in KERNEL_ARGS order (None = off)."""
     return (True if effects.shadows else None,
             True if effects.refraction else None,
-            kernel_fog(scene, packed, force=effects.forced) if effects.fog else None)
+            kernel_fog(scene, packed, force=effects.forced) if effects.fog else None,
+            kernel_environment(scene, packed, force=effects.forced) if effects.environment else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -35,6 +35,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.environment import env_radiance
 from tracer.pack import MAX_MEDIA, MESH_OBJECT
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
@@ -80,12 +81,15 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env, cm, ms,
+                 log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     fog: None (no fog: pruned at compile time) or a `tracer.fog.FogArg` (module docstring).
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
-    (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
+    (`tracer.pack.CameraMedia`, outermost first). env: None (no DomeLight; escaping rays are black)
+    or `tracer.environment.EnvKernel` (escaping rays return its radiance, local shading adds its
+    ambient term; pruned at compile time when None). Indices, not views: a view of a shared array
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
     shadows, refraction: the effect arguments (`tracer.effects.kernel_args`): None when the scene does
     not call for the effect, which prunes its code from this specialisation.
@@ -150,7 +154,12 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
             wg *= a * fog.k_g
             wb *= a * fog.k_b
         if obj < 0:
-            continue   # background is black
+            if env is not None:   # the ray escapes: the environment's radiance (else black)
+                er, eg, eb = env_radiance(env, dx, dy, dz)
+                rr += wr * er
+                rg += wg * eg
+                rb += wb * eb
+            continue
         px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(P, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
         entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
         # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
@@ -161,7 +170,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
         lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
-                                         shadows)
+                                         shadows, env)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -272,11 +281,12 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, shadows, refraction, fog, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, shadows, refraction, fog, env, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
     cm: the camera rays' media (`tracer.pack.CameraMedia`); shadows, refraction...: the effect
     arguments in `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in);
-    fog: None or `tracer.fog.FogArg`."""
+    fog: None or `tracer.fog.FogArg`; env: None or
+    `tracer.environment.EnvKernel`."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -314,7 +324,7 @@ def render_rows(P, cm, shadows, refraction, fog, width, height, n_sub, max_depth
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
                     r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog,
-                                           cm, ms, None)
+                                           env, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -326,13 +336,14 @@ def render_rows(P, cm, shadows, refraction, fog, width, height, n_sub, max_depth
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
     one log row per ray popped, in the order traced; columns L_* above (weights as pushed, before
-    the fog of their segment). fog: None or `tracer.fog.FogArg` (`tracer.fog.kernel_fog`).
+    the fog of their segment). fog: None or `tracer.fog.FogArg` (`tracer.fog.kernel_fog`); env: the
+    environment (`tracer.environment.kernel_environment`) or None.
     """
     from tracer.pack import no_camera_media
     cm = no_camera_media()
@@ -346,7 +357,7 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, True, True, fog, cm,
-                       0, log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, True, True, fog, env,
+                       cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters
