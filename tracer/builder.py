@@ -71,21 +71,36 @@ class SceneBuilder:
         self._prototypes: list[S.MeshPrototype] = []
         self._instances: list[tuple] = []
         self._lights: list[dict] = []
+        self._textures: list[dict] = []
 
     # -- materials --------------------------------------------------------
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
                  use_specular_workflow=False, metallic=0.0, roughness=0.5, opacity=1.0,
-                 ior=1.5, emissive=(0.0, 0.0, 0.0)) -> int:
-        """Add a material (UsdPreviewSurface inputs, its defaults) and return its index."""
+                 ior=1.5, emissive=(0.0, 0.0, 0.0), diffuse_texture=-1) -> int:
+        """Add a material (UsdPreviewSurface inputs, its defaults) and return its index.
+
+        diffuse_texture: a row of `texture()` driving diffuseColor (-1 none); `diffuse` is then
+        the colour used where the texture cannot apply (no texture coordinates)."""
         self._materials.append(dict(diffuse=diffuse, specular=specular,
                                     use_specular_workflow=use_specular_workflow, metallic=metallic,
-                                    roughness=roughness, opacity=opacity, ior=ior, emissive=emissive))
+                                    roughness=roughness, opacity=opacity, ior=ior, emissive=emissive,
+                                    diffuse_texture=int(diffuse_texture)))
         self._material_names.append(name or f"material{len(self._materials) - 1}")
         return len(self._materials) - 1
 
     @property
     def material_count(self) -> int:
         return len(self._materials)
+
+    # -- textures ---------------------------------------------------------
+    def texture(self, pixels, wrap_s=S.WRAP_REPEAT, wrap_t=S.WRAP_REPEAT, scale=(1.0, 1.0, 1.0),
+                bias=(0.0, 0.0, 0.0), path: str = "", name: str = "") -> int:
+        """Add a decoded texture (linear (H,W,3), row 0 = top of the image); returns its row."""
+        self._textures.append(dict(pixels=np.asarray(pixels, dtype=np.float64), wrap_s=int(wrap_s),
+                                   wrap_t=int(wrap_t), scale=tuple(scale), bias=tuple(bias),
+                                   path=path or f"texture{len(self._textures)}",
+                                   name=name or f"texture{len(self._textures)}"))
+        return len(self._textures) - 1
 
     # -- analytic shapes --------------------------------------------------
     def shape(self, kind: int, params, xform=None, material: int = 0, name: str = "") -> int:
@@ -161,7 +176,14 @@ class SceneBuilder:
             use_specular_workflow=[m["use_specular_workflow"] for m in mats],
             metallic=[m["metallic"] for m in mats], roughness=[m["roughness"] for m in mats],
             opacity=[m["opacity"] for m in mats], ior=[m["ior"] for m in mats],
-            emissive=[m["emissive"] for m in mats], names=self._material_names)
+            emissive=[m["emissive"] for m in mats], names=self._material_names,
+            diffuse_texture=[m["diffuse_texture"] for m in mats])
+        t = self._textures
+        textures = S.Textures(
+            pixels=tuple(x["pixels"] for x in t), wrap_s=[x["wrap_s"] for x in t],
+            wrap_t=[x["wrap_t"] for x in t], scale=np.array([x["scale"] for x in t]).reshape(-1, 3),
+            bias=np.array([x["bias"] for x in t]).reshape(-1, 3), paths=[x["path"] for x in t],
+            names=[x["name"] for x in t])
         if self._shapes:
             k, p, x, inv, mat, names = zip(*self._shapes)
             shapes = S.Shapes(np.array(k), np.array(p), np.array(x), np.array(inv), np.array(mat), names)
@@ -183,4 +205,4 @@ class SceneBuilder:
         else:
             lights = S.Lights.empty()
         return S.Scene(camera=camera, shapes=shapes, meshes=meshes, materials=materials, lights=lights,
-                       settings=settings or S.Settings(), **scene_kw)
+                       settings=settings or S.Settings(), textures=textures, **scene_kw)

@@ -12,6 +12,7 @@ import numpy as np
 
 from tracer.material_terms import material_terms
 from tracer.scene import Scene
+from tracer.textures import used_textures
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    textures: bool = False     # image textures on meshes with texture coordinates
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -40,6 +42,7 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    n_tex = len(used_textures(scene))
     reasons = (
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -49,9 +52,11 @@ def analyse(scene: Scene) -> Effects:
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
+        ("textures", n_tex > 0, f"{n_tex} image texture(s) on meshes with texture coordinates" if n_tex else
+         "no image texture on a mesh with texture coordinates"),
     )
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=reasons, textures=n_tex > 0)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

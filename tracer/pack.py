@@ -79,9 +79,12 @@ def degenerate_triangles(v: np.ndarray) -> np.ndarray:
     return ~(area2 > ZERO_AREA * longest2)
 
 
-def pack(scene: Scene, warnings: list | None = None) -> Packed:
+def pack(scene: Scene, warnings: list | None = None, sources: list | None = None) -> Packed:
     """The kernel's arrays for `scene`. Degenerate triangles are dropped (the BVH never sees them);
-    if `warnings` is a list, one message per mesh that lost triangles is appended to it."""
+    if `warnings` is a list, one message per mesh that lost triangles is appended to it.
+    If `sources` is a list, one (T_k,) array per prototype is appended to it: the prototype's own
+    triangle index of each packed triangle, in packed order (per-triangle data of effects, e.g.
+    texture coordinates, follows the BVH's reordering through it)."""
     shapes, meshes = scene.shapes, scene.meshes
     kinds, refs, params, xf, inv, mats, blo, bhi = [], [], [], [], [], [], [], []
     for i in range(len(shapes)):
@@ -105,6 +108,8 @@ def pack(scene: Scene, warnings: list | None = None) -> Packed:
             dropped = int(np.sum(~keep))
             warnings.append(f"mesh {proto.name}: {dropped} zero-area triangle(s) dropped"
                             + (" (nothing left: not drawn)" if dropped == len(v) else ""))
+        if sources is not None:
+            sources.append(np.zeros(0, dtype=np.int64))
         if not np.any(keep):
             proto_bounds.append(None)
             proto_tri_off.append(t_off), proto_node_off.append(n_off)
@@ -112,6 +117,8 @@ def pack(scene: Scene, warnings: list | None = None) -> Packed:
         v = v[keep]
         tree = bvh.build(v.min(axis=1), v.max(axis=1))
         o = tree.order
+        if sources is not None:
+            sources[-1] = np.flatnonzero(keep)[o]
         tri_v.append(v[o])
         tri_n.append(proto.corner_normals[keep][o] if proto.smooth else np.zeros_like(v))
         tri_s.append(np.full(len(o), 1 if proto.smooth else 0, dtype=np.uint8))

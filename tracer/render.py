@@ -11,6 +11,7 @@ from tracer import kernel
 from tracer.effects import Effects, analyse
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
+from tracer.textures import kernel_textures
 
 
 @dataclass(frozen=True)
@@ -43,13 +44,17 @@ class RenderResult:
     warnings: tuple = field(default=())
 
 
-def compile_kernel(scene: Scene, packed=None) -> float:
-    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken."""
-    packed = pack(scene) if packed is None else packed
+def compile_kernel(scene: Scene, packed=None, textures=None) -> float:
+    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken.
+    textures: the scene's `kernel_textures` value (computed when `packed` is not given)."""
+    if packed is None:
+        sources = []
+        packed = pack(scene, None, sources)
+        textures = kernel_textures(scene, packed, sources=sources)
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    kernel.render_rows(packed, no_camera_media(), textures, 1, 1, 1, 0, 0, 0, image, counters)   # types only
     return time.perf_counter() - t0
 
 
@@ -59,16 +64,18 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     effects = analyse(scene) if effects is None else effects
     t0 = time.perf_counter()
     warnings = []
-    packed = pack(scene, warnings)
+    sources = []
+    packed = pack(scene, warnings, sources)
     media = camera_media(packed, scene)
+    textures = kernel_textures(scene, packed, sources=sources) if effects.textures else None
     t_build = time.perf_counter() - t0
-    t_jit = compile_kernel(scene, packed)
+    t_jit = compile_kernel(scene, packed, textures)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
-                       counters)
+    kernel.render_rows(packed, media, textures, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1,
+                       image, counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,

@@ -40,6 +40,13 @@ LIGHT_KIND_NAMES = {POINT_LIGHT: "sphere", DISTANT_LIGHT: "distant"}
 PERSPECTIVE = 0
 ORTHOGRAPHIC = 1
 
+# Texture wrap modes (UsdUVTexture wrapS / wrapT), applied to texel indices (docs/shading.md, Textures).
+WRAP_REPEAT = 0
+WRAP_MIRROR = 1
+WRAP_CLAMP = 2
+WRAP_BLACK = 3
+WRAP_NAMES = {WRAP_REPEAT: "repeat", WRAP_MIRROR: "mirror", WRAP_CLAMP: "clamp", WRAP_BLACK: "black"}
+
 
 def _frozen(name: str, value, dtype, shape: tuple, *, finite: bool = True) -> np.ndarray:
     """Return `value` as a read-only C-contiguous array of `dtype`, checked against `shape`.
@@ -128,9 +135,14 @@ class Materials:
     ior: np.ndarray                # (M,)
     emissive: np.ndarray           # (M,3)
     names: tuple = ()
+    #: (M,) int32 row of `Scene.textures` that drives diffuseColor, -1 none (None: no textures at all).
+    #: Where a texture cannot apply (a surface without texture coordinates) `diffuse` is used.
+    diffuse_texture: np.ndarray | None = None
 
     def __post_init__(self):
         m = len(np.asarray(self.metallic))
+        dt = np.full(m, -1) if self.diffuse_texture is None else self.diffuse_texture
+        object.__setattr__(self, "diffuse_texture", _frozen("materials.diffuse_texture", dt, np.int32, (m,)))
         for key, shape, dt in (("diffuse", (m, 3), np.float64), ("specular", (m, 3), np.float64),
                                ("use_specular_workflow", (m,), np.bool_), ("metallic", (m,), np.float64),
                                ("roughness", (m,), np.float64), ("opacity", (m,), np.float64),
@@ -145,6 +157,56 @@ class Materials:
 
     def __len__(self):
         return len(self.metallic)
+
+
+@dataclass(frozen=True)
+class Textures:
+    """The texture table: UsdUVTexture shaders whose file was decoded, one row per texture.
+
+    pixels[k] (H,W,3) float64 is linear RGB as decoded once (sRGB files already linearised),
+    in file order: row 0 is the top of the image, so st (0,0) is the bottom-left, the last
+    row (USD's convention). wrap_s / wrap_t are WRAP_* constants; the texel is
+    `value * scale + bias` (UsdUVTexture's float4 scale and bias, rgb part). paths: the
+    resolved file of each texture; names: the shader prim that reads it.
+    """
+
+    pixels: tuple = ()
+    wrap_s: np.ndarray = None     # (N,) int32
+    wrap_t: np.ndarray = None     # (N,) int32
+    scale: np.ndarray = None      # (N,3)
+    bias: np.ndarray = None       # (N,3)
+    paths: tuple = ()
+    names: tuple = ()
+
+    def __post_init__(self):
+        n = len(self.pixels)
+        frozen = []
+        for k, px in enumerate(self.pixels):
+            name = self.names[k] if k < len(self.names) else str(k)
+            arr = _frozen(f"texture {name}: pixels", px, np.float64, (None, None, 3))
+            if arr.shape[0] < 1 or arr.shape[1] < 1:
+                raise SceneError(f"texture {name}: empty image {arr.shape}")
+            frozen.append(arr)
+        object.__setattr__(self, "pixels", tuple(frozen))
+        for key, shape, dt, default in (("wrap_s", (n,), np.int32, np.zeros(n)),
+                                        ("wrap_t", (n,), np.int32, np.zeros(n)),
+                                        ("scale", (n, 3), np.float64, np.ones((n, 3))),
+                                        ("bias", (n, 3), np.float64, np.zeros((n, 3)))):
+            value = getattr(self, key)
+            object.__setattr__(self, key, _frozen(f"textures.{key}", default if value is None else value, dt, shape))
+        object.__setattr__(self, "names", _names("textures", self.names, n))
+        object.__setattr__(self, "paths", _names("textures (paths)", self.paths, n))
+        for k in range(n):
+            for w in (self.wrap_s[k], self.wrap_t[k]):
+                if int(w) not in WRAP_NAMES:
+                    raise SceneError(f"texture {self.names[k]}: unknown wrap mode {int(w)}")
+
+    @staticmethod
+    def empty() -> "Textures":
+        return Textures()
+
+    def __len__(self):
+        return len(self.pixels)
 
 
 @dataclass(frozen=True)
@@ -339,9 +401,14 @@ class Scene:
     frame: float | None = None       # time code, None = Default
     up_axis: str = "Y"
     meters_per_unit: float = 0.01
+    textures: Textures = field(default_factory=Textures)
 
     def __post_init__(self):
         nm = len(self.materials)
+        dt = self.materials.diffuse_texture
+        if dt.size and (dt.min() < -1 or dt.max() >= len(self.textures)):
+            bad = self.materials.names[int(np.argmax((dt < -1) | (dt >= len(self.textures))))]
+            raise SceneError(f"material {bad}: diffuse texture index out of range [-1, {len(self.textures)})")
         _check_index("shapes.material", self.shapes.material, nm)
         for p in self.meshes.prototypes:
             _check_index(f"mesh {p.name}: material", p.material, nm)

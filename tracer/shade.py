@@ -13,6 +13,7 @@ import math
 from numba import njit
 
 from tracer.pack import MESH_OBJECT
+from tracer.textures import textured_albedo
 from tracer.trace import closest_hit, surface
 from tracer.vec import JIT, normalize3
 
@@ -59,11 +60,13 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
 
 
 @njit(**JIT)
-def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack):
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, textures, tri, b1, b2):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
-    v points to the viewer. Returns (r, g, b, shadow rays traced).
+    v points to the viewer. textures: None, or `tracer.textures.TextureData`, with the hit's
+    packed triangle `tri` (-1 for an analytic shape) and barycentrics (b1, b2) to look the
+    albedo up. Returns (r, g, b, shadow rays traced).
     """
     opacity = P.m_opacity[mat]
     dr = P.m_emission[mat, 0]
@@ -72,6 +75,8 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, s
     ks = P.m_ks[mat]
     n_exp = P.m_exp[mat]
     ar, ag, ab = P.m_albedo[mat, 0], P.m_albedo[mat, 1], P.m_albedo[mat, 2]
+    if textures is not None:
+        ar, ag, ab = textured_albedo(textures, mat, tri, b1, b2, ar, ag, ab)
     spec_r = 0.0
     spec_g = 0.0
     spec_b = 0.0
