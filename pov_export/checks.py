@@ -10,12 +10,14 @@ from pov_export.lights import light_warnings
 from pov_export.materials import MaterialRef
 from pov_export.meshes import mesh_interior
 from pov_export.shapes import enclosing_camera
+from pov_export.textures import texture_warnings
 from tracer.scene import Scene
 
 
 def scene_warnings(scene: Scene, materials: list[MaterialRef]) -> list[str]:
     """Camera, light and geometry warnings, each naming the source path it is about."""
-    return camera_warnings(scene.camera) + light_warnings(scene) + geometry_warnings(scene, materials)
+    return (camera_warnings(scene.camera) + light_warnings(scene) + geometry_warnings(scene, materials)
+            + texture_warnings(scene))
 
 
 def geometry_warnings(scene: Scene, materials: list[MaterialRef]) -> list[str]:

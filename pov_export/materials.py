@@ -13,6 +13,11 @@ A single layer with P = rho, t = 1 - opacity, diffuse 1 is the contract; emissio
 is written as e/rho per channel, because POV-Ray multiplies it by the pigment.
 Where a channel has rho = 0 but e > 0 that division is impossible, and the
 material becomes two layers (`_layered_texture`), which the contract allows.
+
+A material with an image texture (`pov_export.textures`) gets a second declaration, used by
+meshes with texture coordinates: P is the uv-mapped image (transmit all 1 - opacity) with
+``diffuse`` = the factor that turns texels into rho (1 - metallic, or 1); any emission goes on
+a layer of its own (P varies, so e/P is no constant).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 
 from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
+from pov_export.textures import ExportedTexture, exported_textures
 from tracer.material_terms import MaterialTerms, material_terms
 from tracer.scene import Scene
 
@@ -34,25 +40,38 @@ class MaterialRef:
     texture: str             # identifier of the declared texture
     interior: str | None     # identifier of the declared interior (transparent materials only)
     ior: float
+    uv_texture: str | None = None   # identifier of the image-textured declaration (meshes with uvs)
 
-    def object_modifiers(self) -> str:
+    def for_uvs(self, has_uvs: bool) -> str:
+        """The texture identifier for a surface with (or without) texture coordinates."""
+        return self.uv_texture if (has_uvs and self.uv_texture) else self.texture
+
+    def object_modifiers(self, has_uvs: bool = False) -> str:
         """``texture { T } [interior { I }]`` for an object that uses this material."""
-        text = f"texture {{ {self.texture} }}"
+        text = f"texture {{ {self.for_uvs(has_uvs)} }}"
         return text + (f" interior {{ {self.interior} }}" if self.interior else "")
 
 
 def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[MaterialRef]]:
     """SDL declaring every material of the scene, and one `MaterialRef` per material row."""
     terms = material_terms(scene.materials)
+    images = exported_textures(scene)
+    mats = scene.materials
+    factor = np.where(mats.use_specular_workflow, 1.0, 1.0 - mats.metallic.clip(0.0, 1.0))
     blocks, refs = [], []
-    for i, source in enumerate(scene.materials.names):
+    for i, source in enumerate(mats.names):
         tex = names.identifier("T", source)
         interior = names.identifier("I", source) if terms.transparent[i] else None
         lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i)};"]
+        uv_tex = None
+        image = images.get(int(mats.diffuse_texture[i]))
+        if image is not None:
+            uv_tex = names.identifier("TU", source)
+            lines.append(f"#declare {uv_tex} = {_image_texture(terms, i, image, float(factor[i]))};")
         if interior:
             lines.append(f"#declare {interior} = interior {{ ior {num(terms.ior[i])} }};")
         blocks.append("\n".join(lines))
-        refs.append(MaterialRef(tex, interior, float(terms.ior[i])))
+        refs.append(MaterialRef(tex, interior, float(terms.ior[i]), uv_tex))
     return "\n\n".join(blocks), refs
 
 
@@ -63,6 +82,18 @@ def needs_layers(terms: MaterialTerms, i: int) -> bool:
 
 def _texture(terms: MaterialTerms, i: int) -> str:
     return _layered_texture(terms, i) if needs_layers(terms, i) else _single_texture(terms, i)
+
+
+def _image_texture(terms: MaterialTerms, i: int, image: ExportedTexture, factor: float) -> str:
+    """The material with its albedo from the image: P = texel, diffuse = factor (see the docstring)."""
+    op, e = float(terms.opacity[i]), terms.emission[i]
+    if not (op > 0 and np.any(e > 0)):
+        finish = _finish(terms, i, diffuse=factor, highlight_scale=1.0, emission=np.zeros(3))
+        return f"texture {{ {image.pigment(1.0 - op)} {finish} }}"
+    t = 1.0 - 0.5 * op   # two layers, as `_layered_texture`
+    top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
+    finish = _finish(terms, i, diffuse=2.0 * factor, highlight_scale=1.0 / t, emission=np.zeros(3))
+    return f"texture {{ {image.pigment((1.0 - op) / t)} {finish} }}\n  {top}"
 
 
 def _single_texture(terms: MaterialTerms, i: int) -> str:

@@ -61,8 +61,9 @@ def prototype_sdl(proto: MeshPrototype, ident: str, materials: list[MaterialRef]
     if len(proto.corner_uvs):
         parts.append(_vector_block("uv_vectors", proto.corner_uvs.reshape(-1, 2)))
     used = np.unique(proto.material)
+    has_uvs = len(proto.corner_uvs) > 0
     if len(used) > 1:
-        entries = " ".join(f"texture {{ {materials[int(m)].texture} }}" for m in used)
+        entries = " ".join(f"texture {{ {materials[int(m)].for_uvs(has_uvs)} }}" for m in used)
         parts.append(f"  texture_list {{ {len(used)}, {entries} }}")
         parts.append(_index_block("face_indices", proto.triangles, np.searchsorted(used, proto.material)))
     else:
@@ -77,7 +78,7 @@ def prototype_sdl(proto: MeshPrototype, ident: str, materials: list[MaterialRef]
         # which zeroes POV-Ray's Fresnel at the exit faces of glass (see shapes.shell_around_camera).
         parts.append(f"  inside_vector {vec(INSIDE_VECTOR)}")
     if len(used) == 1:
-        parts.append(f"  {materials[int(used[0])].object_modifiers()}")
+        parts.append(f"  {materials[int(used[0])].object_modifiers(has_uvs)}")
     else:
         glass = mesh_interior(proto, materials)
         if glass:

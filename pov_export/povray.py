@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from pov_export import sandbox
-from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
+from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_sdl
+from pov_export.textures import texture_files
 from tracer.scene import Scene
 
 #: Executable looked up on PATH.
@@ -112,10 +113,11 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
     foreign = sorted(set(directives(sdl)) - set(OWN_DIRECTIVES))
     if foreign:  # cannot happen unless pov_export.names is broken; never run such a file
         raise PovrayFailed(f"refusing to run SDL with directives the writer does not emit: {foreign}")
-    kept = write_text_atomic(keep_sdl, sdl) if keep_sdl is not None else None
+    kept = write_sdl(scene, keep_sdl) if keep_sdl is not None else None
     n = scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
-                                             threads=threads, timeout=timeout, workdir=workdir, executable=exe)
+                                             threads=threads, timeout=timeout, workdir=workdir, executable=exe,
+                                             files=texture_files(scene))
     image = box_downsample(raw, n)
     return PovResult(image, trace, wall, kept, command, log)
 
@@ -130,9 +132,11 @@ def box_downsample(image: np.ndarray, n: int) -> np.ndarray:
 
 
 def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, timeout: float = 600,
-            workdir=None, executable: str | None = None):
+            workdir=None, executable: str | None = None, files: dict | None = None):
     """Render SDL text at width x height in a fresh temporary directory (removed afterwards).
 
+    files: {name: linear (H,W,3) pixels} written there as float EXR first (the textures the SDL
+    reads: POV-Ray's sandbox lets it read nothing outside that directory).
     Returns (image float32 HxWx3, trace_seconds, wall_seconds, command, log).
     """
     exe = executable or find_povray()
@@ -140,6 +144,10 @@ def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, ti
     with tempfile.TemporaryDirectory(prefix="whitted-povray-", dir=workdir) as tmp:
         tmp = os.path.realpath(tmp)
         (Path(tmp) / "scene.pov").write_text(sdl, encoding="ascii")
+        if files:
+            from tracer.image import write_image
+            for name, pixels in files.items():
+                write_image(Path(tmp) / Path(name).name, pixels, half=False)
         (Path(tmp) / "povray.ini").write_text("", encoding="ascii")
         conf = Path(tmp) / ".povray" / "3.7"
         conf.mkdir(parents=True)

@@ -78,8 +78,12 @@ def export_warnings(scene: Scene) -> list[str]:
 
 
 def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
-    """Write the SDL to `path` atomically (temporary file in the same directory, then rename)."""
-    return write_text_atomic(path, scene_to_sdl(scene, source_note=source_note))
+    """Write the SDL to `path` atomically (temporary file in the same directory, then rename),
+    and the texture images it reads beside it (`pov_export.textures`, float EXR)."""
+    from pov_export.textures import write_texture_files
+    text = scene_to_sdl(scene, source_note=source_note)
+    write_texture_files(scene, Path(path).parent)
+    return write_text_atomic(path, text)
 
 
 def write_text_atomic(path, text: str) -> Path:

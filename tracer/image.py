@@ -140,3 +140,47 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     if pixels.shape[2] < 3:
         pixels = np.repeat(pixels[:, :, :1], 3, axis=2)
     return np.ascontiguousarray(pixels[:, :, :3], dtype=np.float32)
+
+
+#: UsdUVTexture sourceColorSpace tokens.
+TEXTURE_COLORSPACES = ("auto", "raw", "sRGB")
+
+
+def read_texture(path: str | os.PathLike, colorspace: str = "auto") -> tuple[np.ndarray, bool]:
+    """A texture file as linear float64 (H, W, 3), row 0 at the top, and whether it was sRGB-decoded.
+
+    colorspace is UsdUVTexture's sourceColorSpace: ``sRGB`` decodes the stored values with the sRGB
+    transfer function (through OIIO's colour conversion), ``raw`` keeps them, ``auto`` means sRGB
+    for 8-bit integer files and raw for anything else (16-bit, half, float), as Hydra does.
+    Integer files are normalised to [0, 1] first. Any file tag (PNG gAMA, EXR colour space) is
+    ignored: the shader's sourceColorSpace decides. Alpha is dropped, 1- or 2-channel images
+    (Y, YA) become grey RGB. Raises ImageError naming the file when it cannot be read.
+    """
+    if colorspace not in TEXTURE_COLORSPACES:
+        raise ValueError(f"unknown sourceColorSpace {colorspace!r} (expected one of {TEXTURE_COLORSPACES})")
+    path = Path(path)
+    if not path.is_file():
+        raise ImageError(f"{path}: no such image file")
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise ImageError(f"{path}: cannot read image: {oiio.geterror() or 'unknown format'}")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(0, 0, 0, min(spec.nchannels, 4), oiio.FLOAT)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise ImageError(f"{path}: cannot read image: {oiio.geterror() or 'unknown error'}")
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, -1)
+    if pixels.shape[2] < 3:
+        pixels = np.repeat(pixels[:, :, :1], 3, axis=2)
+    rgb = np.ascontiguousarray(pixels[:, :, :3])
+    srgb = colorspace == "sRGB" or (colorspace == "auto" and spec.format.basetype == oiio.UINT8)
+    if srgb:
+        converted = oiio.ImageBufAlgo.colorconvert(_to_buffer(rgb), SRGB, LINEAR)
+        if converted.has_error:
+            raise ImageError(f"{path}: cannot decode sRGB: {converted.geterror()}")
+        rgb = converted.get_pixels(oiio.FLOAT)
+    if not np.all(np.isfinite(rgb)):
+        raise ImageError(f"{path}: the image contains NaN or infinite values")
+    return rgb.astype(np.float64), srgb

@@ -33,7 +33,7 @@ class GeometryEmitter:
                  time: Usd.TimeCode, report: Report):
         self._builder, self._materials, self._transforms = builder, materials, transforms
         self._time, self._report = time, report
-        self._meshes: dict[str, geometry.TriMesh | None] = {}  # source path -> triangles
+        self._meshes: dict[tuple, geometry.TriMesh | None] = {}  # (source path, uv primvar) -> triangles
         self._prototypes: dict[tuple, int] = {}                # (source path, materials) -> prototype
 
     def add(self, found: Found, placements: np.ndarray = IN_PLACE[0], prefixes: tuple = IN_PLACE[1],
@@ -68,6 +68,9 @@ class GeometryEmitter:
         if shape is None:
             return
         material = self._materials.for_prim(prim)
+        if self._materials.uv_name(material):
+            self._report.note("textured material on an analytic shape (no texture coordinates): drawn with "
+                              "the texture's fallback colour", path)
         for xform, prefix in zip(world, prefixes):
             if self._drawable(xform, path):
                 self._builder.shape(shape.kind, shape.params, xform @ shape.local, material, prefix + path)
@@ -75,13 +78,24 @@ class GeometryEmitter:
     def _prototype(self, prim: Usd.Prim) -> int | None:
         """The shared MeshPrototype of a Mesh or Plane with its current materials, or None if undrawable."""
         source = str(prim.GetPrimInPrototype().GetPath() if prim.IsInstanceProxy() else prim.GetPath())
-        if source not in self._meshes:
-            convert = geometry.mesh if prim.GetTypeName() == "Mesh" else geometry.plane
-            self._meshes[source] = convert(prim, self._time, self._report)
-        tri = self._meshes[source]
+        rows = self._materials.for_faces(prim, geometry.face_count(prim, self._time))
+        uv_names = sorted({n for n in (self._materials.uv_name(int(r)) for r in np.unique(rows)) if n})
+        uv_name = uv_names[0] if uv_names else "st"
+        if len(uv_names) > 1:
+            self._report.note(f"textures read different primvars {uv_names}: primvars:{uv_name} is used for "
+                              "all", str(prim.GetPath()))
+        if (source, uv_name) not in self._meshes:
+            if prim.GetTypeName() == "Mesh":
+                self._meshes[(source, uv_name)] = geometry.mesh(prim, self._time, self._report, uv_name)
+            else:
+                self._meshes[(source, uv_name)] = geometry.plane(prim, self._time, self._report)
+        tri = self._meshes[(source, uv_name)]
         if tri is None:
             return None
-        material = self._materials.for_faces(prim, tri.face_count)[tri.faces]
+        if uv_names and len(tri.corner_uvs) == 0:
+            self._report.note(f"textured material on a mesh without usable primvars:{uv_name}: drawn with the "
+                              "texture's fallback colour", str(prim.GetPath()))
+        material = rows[tri.faces]
         key = (source, material.tobytes())
         if key not in self._prototypes:
             self._prototypes[key] = self._builder.prototype(

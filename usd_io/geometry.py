@@ -13,7 +13,8 @@ faces are ear-clipped in their best-fit (Newell) plane. Faces in holeIndices and
 faces with fewer than 3 vertices are skipped, zero-area triangles dropped, each
 with a count in one warning per mesh. Normals: `primvars:normals` wins over
 `normals`; any interpolation becomes per-triangle-corner normals; none authored
-means faceted. `primvars:st` becomes per-corner uvs. Subdivision surfaces are
+means faceted. The texture-coordinate primvar (`primvars:st`, or the varname the
+mesh's textures read) becomes per-corner uvs, any interpolation, indexed or not. Subdivision surfaces are
 rendered as their control cage (one warning for all of them).
 """
 
@@ -130,8 +131,17 @@ def plane(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> TriMesh | None:
     return TriMesh(points, triangles, np.zeros(2, dtype=np.int64), 1, np.zeros((0, 3, 3)), np.zeros((0, 3, 2)))
 
 
-def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> TriMesh | None:
-    """A UsdGeom.Mesh as triangles with per-corner normals and uvs, or None if nothing drawable is left."""
+def face_count(prim: Usd.Prim, time: Usd.TimeCode) -> int:
+    """Number of faces of a Mesh (faceVertexCounts) or Plane (1), before any conversion."""
+    if prim.GetTypeName() != "Mesh":
+        return 1
+    counts = UsdGeom.Mesh(prim).GetFaceVertexCountsAttr().Get(time)
+    return 0 if counts is None else len(counts)
+
+
+def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report, uv_name: str = "st") -> TriMesh | None:
+    """A UsdGeom.Mesh as triangles with per-corner normals and uvs (from primvars:<uv_name>),
+    or None if nothing drawable is left."""
     m = UsdGeom.Mesh(prim)
     path = str(prim.GetPath())
     points = _array(m.GetPointsAttr().Get(time), np.float64, 3)
@@ -162,7 +172,7 @@ def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> TriMesh | None:
         corners, faces, triangles = corners[valid], faces[valid], triangles[valid]
     where = _Corners(corners, triangles, faces, len(points), len(counts), len(indices))
     return TriMesh(points, triangles, faces, len(counts),
-                   _normals(prim, m, time, where, report), _uvs(prim, time, where, report))
+                   _normals(prim, m, time, where, report), _uvs(prim, time, where, report, uv_name))
 
 
 def _array(value, dtype, width: int | None = None) -> np.ndarray:
@@ -323,19 +333,19 @@ def _normals(prim, m: UsdGeom.Mesh, time, where: _Corners, report: Report) -> np
     return normals / length
 
 
-def _uvs(prim, time, where: _Corners, report: Report) -> np.ndarray:
-    """Per-corner texture coordinates (T,3,2) from primvars:st, or (0,3,2)."""
-    source = _authored_primvar(prim, "st", time)
+def _uvs(prim, time, where: _Corners, report: Report, name: str = "st") -> np.ndarray:
+    """Per-corner texture coordinates (T,3,2) from primvars:<name>, or (0,3,2)."""
+    source = _authored_primvar(prim, name, time)
     none = np.zeros((0, 3, 2))
     if source is None:
         return none
     values, interpolation = source
     if values.ndim != 2 or values.shape[1] != 2 or not np.all(np.isfinite(values)):
-        report.warn(f"mesh {prim.GetPath()}: primvars:st is not finite float2 data: ignored")
+        report.warn(f"mesh {prim.GetPath()}: primvars:{name} is not finite float2 data: ignored")
         return none
     uvs = where.gather(values, interpolation)
     if uvs is None:
-        report.warn(f"mesh {prim.GetPath()}: {len(values)} st values do not fit interpolation "
+        report.warn(f"mesh {prim.GetPath()}: {len(values)} {name} values do not fit interpolation "
                     f"'{interpolation}': ignored")
         return none
     return uvs

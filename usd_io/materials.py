@@ -10,7 +10,8 @@ the prototype), one per distinct displayColor/displayOpacity, one `<default>`.
 Values: an authored input is read at the conversion's time (through connections
 to material interface inputs); an unauthored one takes the fallback the Sdr
 registry gives for UsdPreviewSurface, as does an input connected to another
-shader (textures are not supported yet: warned). A prim without a material uses
+shader (warned), except diffuseColor driven by a UsdUVTexture (`usd_io.textures`): the
+material row then points at the texture, and its diffuse colour is the texture's fallback. A prim without a material uses
 its (possibly inherited) primvars:displayColor / displayOpacity, else the
 UsdPreviewSurface fallbacks (0.18 grey). Inputs the shading contract does not
 honour are warned when a material authors a value other than the fallback.
@@ -25,6 +26,7 @@ from pxr import Sdr, Usd, UsdGeom, UsdShade
 
 from tracer.builder import SceneBuilder
 from usd_io.report import Report, UsdLoadError
+from usd_io.textures import TextureReader
 
 # UsdPreviewSurface input -> SceneBuilder.material keyword.
 INPUTS = {"diffuseColor": "diffuse", "specularColor": "specular", "useSpecularWorkflow": "use_specular_workflow",
@@ -49,6 +51,12 @@ class MaterialTable:
     def __init__(self, builder: SceneBuilder, time: Usd.TimeCode, report: Report):
         self._builder, self._time, self._report = builder, time, report
         self._rows: dict = {}
+        self._textures = TextureReader(builder, time, report)
+        self._uv_names: dict[int, str] = {}   # textured row -> primvar its texture coordinates come from
+
+    def uv_name(self, row: int) -> str | None:
+        """The primvar a textured material row reads texture coordinates from; None if not textured."""
+        return self._uv_names.get(row)
 
     def for_prim(self, prim: Usd.Prim) -> int:
         """The row of the material bound to `prim`, or of its display colour, or `<default>`."""
@@ -96,7 +104,14 @@ class MaterialTable:
             if driven or (value is not None and value != preview_fallback(name)):
                 self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
                                   noun="material")
-        return self._row(key, path, _preview_values(lambda name: self._input(shader, name, path)))
+        binding = self._textures.binding(shader, "diffuseColor", preview_fallback("diffuseColor"))
+        values = _preview_values(lambda name: (binding.colour if binding and name == "diffuseColor"
+                                               else self._input(shader, name, path)))
+        if binding is None or binding.row < 0:
+            return self._row(key, path, values)
+        row = self._row(key, path, dict(values, diffuse_texture=binding.row))
+        self._uv_names[row] = binding.varname
+        return row
 
     def _resolve(self, shader: UsdShade.Shader, name: str):
         """(value at the conversion's time or None if unauthored, whether another shader drives the input).
@@ -118,8 +133,8 @@ class MaterialTable:
         """An honoured input's value, or its Sdr fallback when unauthored or driven by a shader (warned)."""
         value, driven = self._resolve(shader, name)
         if driven:
-            self._report.note(f"UsdPreviewSurface input {name} is connected to a shader (textures are not "
-                              "supported yet): its fallback is used", material_path, noun="material")
+            self._report.note(f"UsdPreviewSurface input {name} is connected to a shader (only a UsdUVTexture "
+                              "on diffuseColor is supported): its fallback is used", material_path, noun="material")
         return preview_fallback(name) if value is None else value
 
     def _display(self, prim: Usd.Prim) -> int:

@@ -1,0 +1,57 @@
+"""Write the texture files of scenes/textured.usda (run from the repository root; deterministic).
+
+checker.png   64x64 8-bit sRGB: 8x8 checks, the bottom-left check red (shows st (0,0) = bottom-left)
+tiles16.png   32x32 16-bit: a 4x4 tile pattern with thin grout lines (read with sourceColorSpace sRGB)
+panel.exr     64x64 float, linear: a colour ramp with rings and a frame (raw)
+"""
+
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+HERE = Path(__file__).resolve().parent
+
+
+def _write(path: Path, pixels: np.ndarray, fmt) -> None:
+    h, w, c = pixels.shape
+    out = oiio.ImageOutput.create(str(path))
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if not out.open(str(path), spec) or not out.write_image(pixels) or not out.close():
+        raise SystemExit(f"{path}: {oiio.geterror()}")
+
+
+def checker() -> np.ndarray:
+    y, x = np.mgrid[0:64, 0:64]
+    odd = ((x // 8) + (y // 8)) % 2 == 1
+    img = np.where(odd[..., None], np.array([70, 90, 120]), np.array([230, 220, 200]))
+    img[56:, :8] = (200, 60, 50)           # file rows 56..63 = the bottom of the image
+    return img.astype(np.uint8)
+
+
+def tiles16() -> np.ndarray:
+    y, x = np.mgrid[0:32, 0:32]
+    grout = (x % 8 == 0) | (y % 8 == 0)
+    tone = 0.35 + 0.5 * (((x // 8) * 3 + (y // 8) * 5) % 7) / 6.0
+    img = np.stack([tone, 0.75 * tone, 0.45 * tone], axis=-1)
+    img[grout] = (0.9, 0.9, 0.85)
+    return np.round(img * 65535).astype(np.uint16)
+
+
+def panel() -> np.ndarray:
+    y, x = np.mgrid[0:64, 0:64]
+    u, v = (x + 0.5) / 64, 1.0 - (y + 0.5) / 64
+    r = np.hypot(u - 0.5, v - 0.5)
+    ring = 0.5 + 0.5 * np.cos(r * 40.0)
+    img = np.stack([0.1 + 0.8 * u, 0.1 + 0.6 * v * ring, 0.2 + 0.6 * ring * (1 - u)], axis=-1)
+    frame = (x < 3) | (x > 60) | (y < 3) | (y > 60)
+    img[frame] = (0.05, 0.05, 0.05)
+    return img.astype(np.float32)
+
+
+if __name__ == "__main__":
+    _write(HERE / "checker.png", checker(), oiio.UINT8)
+    _write(HERE / "tiles16.png", tiles16(), oiio.UINT16)
+    _write(HERE / "panel.exr", panel(), oiio.FLOAT)
+    for name in ("checker.png", "tiles16.png", "panel.exr"):
+        print(HERE / name, (HERE / name).stat().st_size, "bytes")
