@@ -85,15 +85,18 @@ def _texture(terms: MaterialTerms, i: int) -> str:
 
 
 def _image_texture(terms: MaterialTerms, i: int, image: ExportedTexture, factor: float) -> str:
-    """The material with its albedo from the image: P = texel, diffuse = factor (see the docstring)."""
+    """The material with its albedo from the image (see the docstring). With transmit t the pigment's
+    colour is (1-t) P (`ExportedTexture.pigment`), so diffuse is divided by 1 - t once more."""
     op, e = float(terms.opacity[i]), terms.emission[i]
     if not (op > 0 and np.any(e > 0)):
-        finish = _finish(terms, i, diffuse=factor, highlight_scale=1.0, emission=np.zeros(3))
+        diffuse = factor / op if op > 0 else 0.0
+        finish = _finish(terms, i, diffuse=diffuse, highlight_scale=1.0, emission=np.zeros(3))
         return f"texture {{ {image.pigment(1.0 - op)} {finish} }}"
     t = 1.0 - 0.5 * op   # two layers, as `_layered_texture`
+    tb = (1.0 - op) / t
     top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
-    finish = _finish(terms, i, diffuse=2.0 * factor, highlight_scale=1.0 / t, emission=np.zeros(3))
-    return f"texture {{ {image.pigment((1.0 - op) / t)} {finish} }}\n  {top}"
+    finish = _finish(terms, i, diffuse=2.0 * factor / (1.0 - tb), highlight_scale=1.0 / t, emission=np.zeros(3))
+    return f"texture {{ {image.pigment(tb)} {finish} }}\n  {top}"
 
 
 def _single_texture(terms: MaterialTerms, i: int) -> str:

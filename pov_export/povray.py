@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from pov_export import sandbox
-from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_sdl
-from pov_export.textures import texture_files
+from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
+from pov_export.textures import texture_files, write_texture_files
 from tracer.scene import Scene
 
 #: Executable looked up on PATH.
@@ -113,7 +113,10 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
     foreign = sorted(set(directives(sdl)) - set(OWN_DIRECTIVES))
     if foreign:  # cannot happen unless pov_export.names is broken; never run such a file
         raise PovrayFailed(f"refusing to run SDL with directives the writer does not emit: {foreign}")
-    kept = write_sdl(scene, keep_sdl) if keep_sdl is not None else None
+    kept = None
+    if keep_sdl is not None:   # the SDL as run, and the textures it reads beside it
+        write_texture_files(scene, Path(keep_sdl).parent)
+        kept = write_text_atomic(keep_sdl, sdl)
     n = scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
                                              threads=threads, timeout=timeout, workdir=workdir, executable=exe,

@@ -45,9 +45,15 @@ class ExportedTexture:
     source: str              # the texture's shader prim
 
     def pigment(self, transmit: float = 0.0) -> str:
-        """``pigment { uv_mapping image_map {...} scale translate }`` with an optional transmit all."""
-        extra = f" transmit all {num(transmit)}" if transmit > 0 else ""
-        return (f'pigment {{ uv_mapping image_map {{ exr "{self.filename}" gamma 1.0 interpolate 2{extra} }} '
+        """``pigment { uv_mapping image_map {...} scale translate }``; with transmit t > 0 the image is
+        averaged with a clear pigment, ``average pigment_map { [1-t image] [t rgbt 1] }``: colour (1-t) P,
+        transmit t. (``image_map { transmit all t }`` lets light through but, measured, does not scale
+        local shading by 1 - t.) The caller divides its diffuse by 1 - t."""
+        image = f'image_map {{ exr "{self.filename}" gamma 1.0 interpolate 2 }}'
+        if transmit > 0:
+            image = (f"average pigment_map {{ [{num(1.0 - transmit)} {image}] "
+                     f"[{num(transmit)} rgbt <0, 0, 0, 1>] }}")
+        return (f"pigment {{ uv_mapping {image} "
                 f"scale <{num(self.scale[0])}, {num(self.scale[1])}, 1> "
                 f"translate <{num(self.translate[0])}, {num(self.translate[1])}, 0> }}")
 

@@ -92,7 +92,7 @@ def test_interface_inputs_are_followed(load):
     assert c.warnings == ()
 
 
-def test_textured_input_takes_the_fallback_with_a_warning(load):
+def test_textured_input_with_a_missing_file_takes_the_fallback_with_a_warning(load):
     c = load(looks("""
 def Material "Tex"
 {
@@ -101,6 +101,7 @@ def Material "Tex"
     {
         uniform token info:id = "UsdPreviewSurface"
         color3f inputs:diffuseColor.connect = </Looks/Tex/Image.outputs:rgb>
+        color3f inputs:emissiveColor.connect = </Looks/Tex/Image.outputs:rgb>
         token outputs:surface
     }
     def Shader "Image"
@@ -112,7 +113,10 @@ def Material "Tex"
 }
 """) + bound("S", "Tex"))
     assert row(c, "/S")["diffuse"] == sdr("diffuseColor")
-    assert any("diffuseColor" in w and "textures" in w and "/Looks/Tex" in w for w in c.warnings)
+    assert row(c, "/S")["emissive"] == sdr("emissiveColor")
+    assert any("/Looks/Tex/Image" in w and "missing.png" in w for w in c.warnings)
+    # textures drive diffuseColor only: another connected input takes its fallback, warned
+    assert any("emissiveColor" in w and "diffuseColor" in w and "/Looks/Tex" in w for w in c.warnings)
 
 
 def test_non_preview_surface_warns_and_uses_the_default(load):
