@@ -191,3 +191,20 @@ def test_transparent_textured_material_without_emission_matches(opacity):
     ours = render(scene).image
     pov = render_povray(scene, threads=2).image
     np.testing.assert_allclose(pov, ours, atol=HALF, rtol=HALF)
+
+
+@needs_povray
+def test_whitted_export_writes_the_textures_beside_the_pov_and_povray_renders_it(tmp_path):
+    import subprocess
+    from pathlib import Path
+
+    from whitted.cli import main
+    repo = Path(__file__).resolve().parents[2]
+    out = tmp_path / "textured.pov"
+    assert main(["export", str(repo / "scenes" / "textured.usda"), "-o", str(out), "-q"]) == 0
+    names = sorted(re.findall(r'exr "([^"]+)"', out.read_text()))
+    assert len(names) == 3 and sorted(p.name for p in tmp_path.glob("*.exr")) == names
+    log = subprocess.run(["povray", f"+I{out.name}", "+Oout.png", "+W80", "+H60", "-D", "-P", "-A"], cwd=tmp_path,
+                         capture_output=True, text=True)
+    assert log.returncode == 0 and (tmp_path / "out.png").is_file()
+    assert [ln for ln in log.stderr.splitlines() if "Warning" in ln and "Stream" not in ln] == []
