@@ -31,6 +31,7 @@ import numpy as np
 from pov_export import sandbox
 from pov_export.environment import environment_files, write_files
 from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
+from pov_export.textures import texture_files, write_texture_files
 from tracer.scene import Scene
 
 #: Executable looked up on PATH.
@@ -113,13 +114,15 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
     foreign = sorted(set(directives(sdl)) - set(OWN_DIRECTIVES))
     if foreign:  # cannot happen unless pov_export.names is broken; never run such a file
         raise PovrayFailed(f"refusing to run SDL with directives the writer does not emit: {foreign}")
-    kept = write_text_atomic(keep_sdl, sdl) if keep_sdl is not None else None
-    if kept is not None:
-        write_files(environment_files(scene), kept.parent)   # the images it reads, beside it
+    kept = None
+    if keep_sdl is not None:   # the SDL as run, and the images it reads beside it
+        write_texture_files(scene, Path(keep_sdl).parent)
+        write_files(environment_files(scene), Path(keep_sdl).parent)
+        kept = write_text_atomic(keep_sdl, sdl)
     n = scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
                                              threads=threads, timeout=timeout, workdir=workdir, executable=exe,
-                                             files=environment_files(scene))
+                                             files={**texture_files(scene), **environment_files(scene)})
     image = box_downsample(raw, n)
     return PovResult(image, trace, wall, kept, command, log)
 
@@ -147,6 +150,10 @@ def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, ti
     with tempfile.TemporaryDirectory(prefix="whitted-povray-", dir=workdir) as tmp:
         tmp = os.path.realpath(tmp)
         (Path(tmp) / "scene.pov").write_text(sdl, encoding="ascii")
+        if files:
+            from tracer.image import write_image
+            for name, pixels in files.items():
+                write_image(Path(tmp) / Path(name).name, pixels, half=False)
         (Path(tmp) / "povray.ini").write_text("", encoding="ascii")
         write_files(files or {}, tmp)
         conf = Path(tmp) / ".povray" / "3.7"

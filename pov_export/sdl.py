@@ -87,10 +87,14 @@ def export_warnings(scene: Scene) -> list[str]:
 
 def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
     """Write the SDL to `path` atomically (temporary file in the same directory, then rename), and
-    beside it the image files it reads (a latlong dome: ``<stem>.env.exr``, float EXR)."""
+    beside it the image files it reads (textures, `pov_export.textures`; a latlong dome:
+    ``<stem>.env.exr``; float EXR)."""
+    from pov_export.textures import write_texture_files
     env_file = env_file_for(path)
+    text = scene_to_sdl(scene, source_note=source_note, env_file=env_file)
+    write_texture_files(scene, Path(path).parent)
     write_files(environment_files(scene, env_file), Path(path).parent)
-    return write_text_atomic(path, scene_to_sdl(scene, source_note=source_note, env_file=env_file))
+    return write_text_atomic(path, text)
 
 
 def write_text_atomic(path, text: str) -> Path:

@@ -14,13 +14,14 @@ from tracer.environment import kernel_environment
 from tracer.fog import kernel_fog
 from tracer.material_terms import material_terms
 from tracer.scene import Scene
+from tracer.textures import kernel_textures, used_textures
 
 
 #: The kernel's effect arguments, in the order `tracer.kernel.render_rows` takes them after `cm`.
 #: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
-KERNEL_ARGS = ("shadows", "refraction", "fog", "environment")
+KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures")
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,7 @@ class Effects:
     forced: bool = False       # every effect on (`--effects all`), whatever the scene calls for
     fog: bool = False          # scene.atmosphere is set (tracer.fog)
     environment: bool = False  # a DomeLight: escaping rays see it, local shading adds rho * Lbar
+    textures: bool = False     # image textures on meshes with texture coordinates
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -62,6 +64,7 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    n_tex = len(used_textures(scene))
     fog = scene.atmosphere is not None
     env = scene.environment
     environment = env is not None
@@ -79,22 +82,26 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
         ("fog", fog, f"constant fog, distance {scene.atmosphere.distance:g}" if fog else "no atmosphere"),
         ("environment", environment, env_why),
+        ("textures", n_tex > 0, f"{n_tex} image texture(s) on meshes with texture coordinates" if n_tex else
+         "no image texture on a mesh with texture coordinates"),
     ]
     if force_all:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
-        return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True,
+        return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True, textures=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
-                   environment=environment, depth=depth, reasons=tuple(reasons))
+                   environment=environment, textures=n_tex > 0, depth=depth, reasons=tuple(reasons))
 
 
-def kernel_args(scene: Scene, packed, effects: Effects) -> tuple:
-    """The effect arguments of `tracer.kernel.render_rows`, in KERNEL_ARGS order (None = off)."""
+def kernel_args(scene: Scene, packed, effects: Effects, sources=None) -> tuple:
+    """The effect arguments of `tracer.kernel.render_rows`, in KERNEL_ARGS order (None = off).
+    sources: the triangle order `tracer.pack.pack` recorded (textures need it; recomputed if None)."""
     return (True if effects.shadows else None,
             True if effects.refraction else None,
             kernel_fog(scene, packed, force=effects.forced) if effects.fog else None,
-            kernel_environment(scene, packed, force=effects.forced) if effects.environment else None)
+            kernel_environment(scene, packed, force=effects.forced) if effects.environment else None,
+            kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -81,8 +81,8 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env, cm, ms,
-                 log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env,
+                 textures, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     fog: None (no fog: pruned at compile time) or a `tracer.fog.FogArg` (module docstring).
@@ -95,6 +95,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
     not call for the effect, which prunes its code from this specialisation.
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
+    textures: None (pruned), or `tracer.textures.TextureData` for textured albedo on meshes.
     """
     st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
     rr = 0.0
@@ -169,8 +170,9 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
+        tri = part if P.obj_kind[obj] == MESH_OBJECT else -1
         lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
-                                         shadows, env)
+                                         shadows, env, textures, tri, b1, b2)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -281,12 +283,13 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, shadows, refraction, fog, env, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, shadows, refraction, fog, env, textures, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
     cm: the camera rays' media (`tracer.pack.CameraMedia`); shadows, refraction...: the effect
     arguments in `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in);
     fog: None or `tracer.fog.FogArg`; env: None or
-    `tracer.environment.EnvKernel`."""
+    `tracer.environment.EnvKernel`;
+    textures: None or `tracer.textures.TextureData`."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -324,7 +327,7 @@ def render_rows(P, cm, shadows, refraction, fog, env, width, height, n_sub, max_
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
                     r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog,
-                                           env, cm, ms, None)
+                                           env, textures, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -336,7 +339,7 @@ def render_rows(P, cm, shadows, refraction, fog, env, width, height, n_sub, max_
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None, textures=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
@@ -358,6 +361,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
     rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, True, True, fog, env,
-                       cm, 0, log)
+                       textures, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

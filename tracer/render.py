@@ -43,16 +43,20 @@ class RenderResult:
     warnings: tuple = field(default=())
 
 
-def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None) -> float:
+def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx: tuple | None = None) -> float:
     """Compile (or load from the on-disk cache) the kernel specialised for this scene's types and
-    effects; seconds taken."""
-    packed = pack(scene) if packed is None else packed
+    effects; seconds taken. fx: the effect arguments (`tracer.effects.kernel_args`), if made."""
     effects = analyse(scene) if effects is None else effects
+    if fx is None:
+        sources = None             # unknown for a given `packed`: kernel_args recomputes them
+        if packed is None:
+            sources = []
+            packed = pack(scene, None, sources)
+        fx = kernel_args(scene, packed, effects, sources)
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), *kernel_args(scene, packed, effects),   # zero rows: types only
-                       1, 1, 1, 0, 0, 0, image, counters)
+    kernel.render_rows(packed, no_camera_media(), *fx, 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
     return time.perf_counter() - t0
 
 
@@ -68,11 +72,12 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
         effects = analyse(scene, force_all=all_effects)
     t0 = time.perf_counter()
     warnings = []
-    packed = pack(scene, warnings)
+    sources = []
+    packed = pack(scene, warnings, sources)
     media = camera_media(packed, scene)
-    fx = kernel_args(scene, packed, effects)
+    fx = kernel_args(scene, packed, effects, sources)
     t_build = time.perf_counter() - t0
-    t_jit = compile_kernel(scene, packed, effects)
+    t_jit = compile_kernel(scene, packed, effects, fx)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
