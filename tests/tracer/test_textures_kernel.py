@@ -155,18 +155,14 @@ def test_mesh_without_uvs_uses_the_material_colour_and_no_texture_kernel():
 
 
 def test_forced_neutral_textures_change_no_pixel():
-    from tracer import kernel
-    from tracer.pack import no_camera_media
+    from tracer.effects import KERNEL_ARGS, analyse, kernel_args
     scene = _scene(_pattern(), uvs=False)
     packed = pack(scene)
     neutral = kernel_textures(scene, packed, force=True)
     assert neutral is not None
-    out = []
-    for tex in (None, neutral):
-        img = np.zeros((N, N, 3))
-        kernel.render_rows(packed, no_camera_media(), tex, N, N, 1, 0, 0, N, img,
-                           np.zeros((N, kernel.N_COUNTERS), dtype=np.int64))
-        out.append(img)
+    forced = analyse(scene, force_all=True)
+    assert kernel_args(scene, packed, forced)[KERNEL_ARGS.index("textures")] is not None
+    out = [render(scene).image, render(scene, effects=forced).image]
     assert np.array_equal(out[0], out[1])
 
 
