@@ -3,7 +3,9 @@
 Sampling matches the tracer exactly: anti-aliasing off (one ray through each
 pixel centre) and, for spp = n*n > 1, a render at n*W x n*H box-downsampled by
 n, which places POV-Ray's rays on the tracer's stratified n x n sub-pixel
-centres (docs/shading.md, Camera and pixels). The EXR is linear half float.
+centres (docs/shading.md, Camera and pixels). A camera with depth of field is
+rendered at W x H: POV-Ray's focal blur spreads its blur_samples over the whole
+pixel itself (`pov_export.camera`). The EXR is linear half float.
 
 Isolation: POV-Ray runs with its own empty ini (``POVINI``) and ``HOME`` (so no
 user or Debian ini changes the options), in a fresh temporary directory, and
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from pov_export import sandbox
+from pov_export.camera import focal_blur
 from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
 from tracer.scene import Scene
 
@@ -113,7 +116,8 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
     if foreign:  # cannot happen unless pov_export.names is broken; never run such a file
         raise PovrayFailed(f"refusing to run SDL with directives the writer does not emit: {foreign}")
     kept = write_text_atomic(keep_sdl, sdl) if keep_sdl is not None else None
-    n = scene.settings.samples_per_axis
+    # with focal blur POV-Ray samples the whole pixel itself (pov_export.camera): render at 1x
+    n = 1 if focal_blur(scene.camera) else scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
                                              threads=threads, timeout=timeout, workdir=workdir, executable=exe)
     image = box_downsample(raw, n)

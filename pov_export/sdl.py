@@ -61,7 +61,7 @@ def scene_to_sdl(scene: Scene, *, source_note: str = "") -> str:
     sections = [
         _header(scene, source_note),
         PREAMBLE.format(trace_level=scene.settings.max_depth + 1),
-        camera_sdl(scene.camera),
+        camera_sdl(scene.camera, scene.settings.spp),
         lights_sdl(scene, scene_bounds(scene)),
         materials_text,
         prototypes,

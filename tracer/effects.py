@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tracer.depth_of_field import dof_requested, pupil_diameter
 from tracer.material_terms import material_terms
-from tracer.scene import Scene
+from tracer.scene import ORTHOGRAPHIC, Scene
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    depth_of_field: bool = False   # thin-lens camera (tracer.depth_of_field)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -40,6 +42,11 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    cam = scene.camera
+    dof = dof_requested(cam) and cam.projection != ORTHOGRAPHIC
+    dof_why = (f"thin lens f/{cam.f_stop:g} (pupil {pupil_diameter(cam):g}) focused at {cam.focus_distance:g}"
+               if dof else f"orthographic camera {cam.name}" if dof_requested(cam)
+               else "fStop or focusDistance is 0: pinhole camera")
     reasons = (
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -49,9 +56,10 @@ def analyse(scene: Scene) -> Effects:
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
+        ("depth_of_field", dof, dof_why),
     )
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=reasons, depth_of_field=dof)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

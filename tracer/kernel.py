@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.depth_of_field import lens_point, pixel_lens_seed
 from tracer.pack import MAX_MEDIA, MESH_OBJECT
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
@@ -238,9 +239,10 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, lens, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); lens: None (pinhole) or a
+    `tracer.depth_of_field.Lens` (thin lens, perspective cameras only: one lens sample per camera sample)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -259,6 +261,8 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
             ar = 0.0
             ag = 0.0
             ab = 0.0
+            if lens is not None:
+                lu0, lv0, lshift = pixel_lens_seed(x, y, n_sub * n_sub)
             for j in range(n_sub):
                 y0 = 0.5 - (y + (j + 0.5) / n_sub) / height
                 for i in range(n_sub):
@@ -275,6 +279,21 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                         dx, dy, dz = normalize3(fwd[0] * focal + right[0] * sx + up[0] * sy,
                                                 fwd[1] * focal + right[1] * sx + up[1] * sy,
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
+                        if lens is not None:
+                            if lens.radius > 0.0:
+                                # thin lens: from a pupil point L towards the focus-plane point
+                                # P = eye + (fwd f + right sx + up sy) focus / f (tracer/depth_of_field.py)
+                                lx, ly = lens_point(j * n_sub + i, n_sub * n_sub, lu0, lv0, lshift)
+                                lx *= lens.radius
+                                ly *= lens.radius
+                                kf = lens.focus / focal
+                                ox = eye[0] + right[0] * lx + up[0] * ly
+                                oy = eye[1] + right[1] * lx + up[1] * ly
+                                oz = eye[2] + right[2] * lx + up[2] * ly
+                                dx, dy, dz = normalize3(
+                                    (fwd[0] * focal + right[0] * sx + up[0] * sy) * kf - right[0] * lx - up[0] * ly,
+                                    (fwd[1] * focal + right[1] * sx + up[1] * sy) * kf - right[1] * lx - up[1] * ly,
+                                    (fwd[2] * focal + right[2] * sx + up[2] * sy) * kf - right[2] * lx - up[2] * ly)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
                     r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import kernel
+from tracer.depth_of_field import dof_warning, kernel_depth_of_field
 from tracer.effects import Effects, analyse
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
@@ -49,7 +50,8 @@ def compile_kernel(scene: Scene, packed=None) -> float:
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    lens = kernel_depth_of_field(scene, packed)
+    kernel.render_rows(packed, no_camera_media(), lens, 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
     return time.perf_counter() - t0
 
 
@@ -61,13 +63,16 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     warnings = []
     packed = pack(scene, warnings)
     media = camera_media(packed, scene)
+    lens = kernel_depth_of_field(scene, packed)
+    if dof_warning(scene):
+        warnings.append(dof_warning(scene))
     t_build = time.perf_counter() - t0
     t_jit = compile_kernel(scene, packed)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
+    kernel.render_rows(packed, media, lens, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
                        counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
