@@ -8,6 +8,11 @@ the film window keeps its authored aperture/focal ratio. Lens and filmback are i
 scene unit (Gf.Camera's units), for orthographic cameras too; the window is
 conformed to the image aspect with the expandAperture policy, offsets unscaled.
 
+Depth of field: fStop and focusDistance are read at the frame's time code (so
+animated values work); fStop <= 0 or focusDistance <= 0 means a pinhole. The
+stage's RenderSettings prim (the one `renderSettingsPrimPath` names, else the
+only one) turns it off with `disableDepthOfField` (f_stop becomes 0, noted).
+
 Choice: a named camera must exist and be a Camera (else `UsdLoadError` listing
 the stage's cameras); with none named, the stage's only camera, else the first
 camera in traversal order (warned), else a default camera framing the stage's
@@ -19,7 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdRender
 
 from tracer import scene as S
 from tracer.builder import look_at_camera
@@ -84,6 +89,12 @@ def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width
         raise UsdLoadError.at(prim, "focalLength and the apertures must be positive")
     if cam.ComputeLinearExposureScale(time) != 1.0:
         report.note("camera exposure is not applied (the image is not scaled)", str(prim.GetPath()))
+    if values["f_stop"] > 0 and values["focus"] > 0:
+        disabling = _dof_disabled_by(prim.GetStage(), time)
+        if disabling is not None:
+            values["f_stop"] = 0.0
+            report.note(f"depth of field turned off by {disabling} disableDepthOfField", str(prim.GetPath()),
+                        noun="camera")
     unit = Gf.Camera.APERTURE_UNIT
     h, v = conform_aperture(values["h"] * unit, values["v"] * unit, width / height, CONFORM_POLICY)
     return S.Camera(eye=world[:3, 3], right=rotation[:, 0], up=rotation[:, 1], forward=-rotation[:, 2],
@@ -91,6 +102,23 @@ def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width
                     focal_length=values["focal"] * Gf.Camera.FOCAL_LENGTH_UNIT, h_aperture=h, v_aperture=v,
                     h_offset=values["h_off"] * unit, v_offset=values["v_off"] * unit,
                     f_stop=values["f_stop"], focus_distance=values["focus"], name=str(prim.GetPath()))
+
+
+def stage_render_settings(stage: Usd.Stage) -> Usd.Prim | None:
+    """The stage's RenderSettings prim: the one its renderSettingsPrimPath names, else its only one."""
+    named = UsdRender.Settings.GetStageRenderSettings(stage)
+    if named and named.GetPrim().IsValid():
+        return named.GetPrim()
+    found = [p for p in stage.Traverse() if p.IsA(UsdRender.Settings)]
+    return found[0] if len(found) == 1 else None
+
+
+def _dof_disabled_by(stage: Usd.Stage, time: Usd.TimeCode) -> str | None:
+    """The path of the stage's RenderSettings prim if it sets disableDepthOfField, else None."""
+    prim = stage_render_settings(stage)
+    if prim is None:
+        return None
+    return str(prim.GetPath()) if UsdRender.Settings(prim).GetDisableDepthOfFieldAttr().Get(time) else None
 
 
 def _camera_rotation(prim: Usd.Prim, world: np.ndarray, report: Report) -> np.ndarray:
