@@ -21,7 +21,7 @@ sees a stratified lens pattern, neighbouring pixels see decorrelated ones (the
 residual noise is fine-grained rather than a repeated pattern), and the image
 is the same on any thread count.
 
-Why a namedtuple argument: the kernel convention of docs (one extra argument,
+Why a namedtuple argument: the kernel's specialisation convention (one extra argument,
 None when off, so Numba prunes the thin-lens code from every other scene's
 kernel). Orthographic cameras ignore depth of field (a warning names the camera).
 """

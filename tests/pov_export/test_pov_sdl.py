@@ -125,7 +125,7 @@ def test_export_warnings():
     text = "\n".join(warnings)
     assert "/World/Room" not in text and "/World/Ball" not in text  # the room becomes a shell (pov_export.shapes)
     assert "mesh /World/Mixed: transparent materials with different IORs [1.33, 1.5]" in text
-    assert "/World/Cam" not in text   # depth of field is exported as focal blur (test_depth_of_field.py)
+    assert "/World/Cam" not in text   # depth of field is exported as focal blur (test_pov_depth_of_field.py)
     sdl = scene_to_sdl(b.build(cam))
     room = sdl[sdl.index("// /World/Room\n"):].splitlines()[2]
     assert room.startswith("difference { box { <-20, -20, -20>, <20, 20, 20> } box { <-19.99999998")
