@@ -69,7 +69,7 @@ def scene_to_sdl(scene: Scene, *, source_note: str = "", env_file: str = ENV_FIL
                         ambient="rgb 0" if scene.environment is None else rgb(ambient_light(scene)),
                         environment=environment_sdl(scene, env_file)),
         fog_sdl(scene),
-        camera_sdl(scene.camera),
+        camera_sdl(scene.camera, scene.settings.spp),
         lights_sdl(scene, scene_bounds(scene)),
         materials_text,
         prototypes,

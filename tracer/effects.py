@@ -10,10 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tracer.depth_of_field import dof_requested, kernel_depth_of_field, pupil_diameter
 from tracer.environment import kernel_environment
 from tracer.fog import kernel_fog
 from tracer.material_terms import material_terms
-from tracer.scene import Scene
+from tracer.scene import ORTHOGRAPHIC, Scene
 from tracer.textures import kernel_textures, used_textures
 
 
@@ -21,7 +22,7 @@ from tracer.textures import kernel_textures, used_textures
 #: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
-KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures")
+KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field")
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,7 @@ class Effects:
     fog: bool = False          # scene.atmosphere is set (tracer.fog)
     environment: bool = False  # a DomeLight: escaping rays see it, local shading adds rho * Lbar
     textures: bool = False     # image textures on meshes with texture coordinates
+    depth_of_field: bool = False   # thin-lens camera (tracer.depth_of_field)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -64,6 +66,11 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    cam = scene.camera
+    dof = dof_requested(cam) and cam.projection != ORTHOGRAPHIC
+    dof_why = (f"thin lens f/{cam.f_stop:g} (pupil {pupil_diameter(cam):g}) focused at {cam.focus_distance:g}"
+               if dof else f"orthographic camera {cam.name}" if dof_requested(cam)
+               else "fStop or focusDistance is 0: pinhole camera")
     n_tex = len(used_textures(scene))
     fog = scene.atmosphere is not None
     env = scene.environment
@@ -84,14 +91,17 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
         ("environment", environment, env_why),
         ("textures", n_tex > 0, f"{n_tex} image texture(s) on meshes with texture coordinates" if n_tex else
          "no image texture on a mesh with texture coordinates"),
+        ("depth_of_field", dof, dof_why),
     ]
     if force_all:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
         return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True, textures=True,
+                       depth_of_field=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
-                   environment=environment, textures=n_tex > 0, depth=depth, reasons=tuple(reasons))
+                   environment=environment, textures=n_tex > 0,
+                   depth_of_field=dof, depth=depth, reasons=tuple(reasons))
 
 
 def kernel_args(scene: Scene, packed, effects: Effects, sources=None) -> tuple:
@@ -101,7 +111,8 @@ def kernel_args(scene: Scene, packed, effects: Effects, sources=None) -> tuple:
             True if effects.refraction else None,
             kernel_fog(scene, packed, force=effects.forced) if effects.fog else None,
             kernel_environment(scene, packed, force=effects.forced) if effects.environment else None,
-            kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None)
+            kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None,
+            kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import kernel
+from tracer.depth_of_field import dof_warning
 from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
@@ -76,6 +77,8 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     packed = pack(scene, warnings, sources)
     media = camera_media(packed, scene)
     fx = kernel_args(scene, packed, effects, sources)
+    if dof_warning(scene):
+        warnings.append(dof_warning(scene))
     t_build = time.perf_counter() - t0
     t_jit = compile_kernel(scene, packed, effects, fx)
     image = np.zeros((s.height, s.width, 3))
