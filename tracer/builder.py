@@ -132,20 +132,43 @@ class SceneBuilder:
         return self.instance(self.prototype(points, triangles, material, name=name, **kw), xform, name)
 
     # -- lights -----------------------------------------------------------
-    def point_light(self, position, radiance=(1, 1, 1), radius=0.0, normalize=False,
-                    fade_distance=1e-4, name="") -> int:
-        self._lights.append(dict(kind=S.POINT_LIGHT, position=position, direction=(0, 0, -1),
-                                 radiance=radiance, radius=radius, angle=0.0, normalize=normalize,
-                                 fade_distance=fade_distance, name=name or f"light{len(self._lights)}"))
+    def _light(self, kind, position, direction, radiance, name, *, radius=0.0, angle=0.0, normalize=False,
+               fade_distance=1e-4, width=0.0, height=0.0, u_axis=(1, 0, 0), v_axis=(0, 1, 0),
+               treat_as_point=False, cone_angle=np.pi, cone_softness=0.0, focus=0.0) -> int:
+        d = np.asarray(direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        self._lights.append(dict(kind=kind, position=position, direction=d, radiance=radiance, radius=radius,
+                                 angle=angle, normalize=normalize, fade_distance=fade_distance,
+                                 width=width, height=height, u_axis=u_axis, v_axis=v_axis,
+                                 treat_as_point=treat_as_point, cone_angle=cone_angle,
+                                 cone_softness=cone_softness, focus=focus,
+                                 name=name or f"light{len(self._lights)}"))
         return len(self._lights) - 1
+
+    def point_light(self, position, radiance=(1, 1, 1), radius=0.0, normalize=False,
+                    fade_distance=1e-4, name="", direction=(0, 0, -1), **kw) -> int:
+        """A SphereLight (an area light when radius > 0, unless treat_as_point=True)."""
+        return self._light(S.POINT_LIGHT, position, direction, radiance, name, radius=radius,
+                           normalize=normalize, fade_distance=fade_distance, **kw)
 
     def distant_light(self, direction, radiance=(1, 1, 1), angle=0.0, normalize=False,
                       fade_distance=1e-4, name="") -> int:
-        d = np.asarray(direction, dtype=np.float64)
-        self._lights.append(dict(kind=S.DISTANT_LIGHT, position=(0, 0, 0), direction=d / np.linalg.norm(d),
-                                 radiance=radiance, radius=0.0, angle=angle, normalize=normalize,
-                                 fade_distance=fade_distance, name=name or f"light{len(self._lights)}"))
-        return len(self._lights) - 1
+        return self._light(S.DISTANT_LIGHT, (0, 0, 0), direction, radiance, name, angle=angle,
+                           normalize=normalize, fade_distance=fade_distance)
+
+    def rect_light(self, position, width, height, radiance=(1, 1, 1), u_axis=(1, 0, 0), v_axis=(0, 1, 0),
+                   normalize=False, fade_distance=1e-4, name="", **kw) -> int:
+        """A one-sided RectLight (width along u_axis) emitting along the light's -Z = -(u_axis x v_axis)."""
+        d = -np.cross(np.asarray(u_axis, float), np.asarray(v_axis, float))
+        return self._light(S.RECT_LIGHT, position, d, radiance, name, width=width, height=height,
+                           u_axis=u_axis, v_axis=v_axis, normalize=normalize, fade_distance=fade_distance, **kw)
+
+    def disk_light(self, position, radius, radiance=(1, 1, 1), u_axis=(1, 0, 0), v_axis=(0, 1, 0),
+                   normalize=False, fade_distance=1e-4, name="", **kw) -> int:
+        """A one-sided DiskLight emitting along the light's -Z = -(u_axis x v_axis)."""
+        d = -np.cross(np.asarray(u_axis, float), np.asarray(v_axis, float))
+        return self._light(S.DISK_LIGHT, position, d, radiance, name, radius=radius, u_axis=u_axis,
+                           v_axis=v_axis, normalize=normalize, fade_distance=fade_distance, **kw)
 
     @property
     def light_count(self) -> int:
@@ -179,7 +202,9 @@ class SceneBuilder:
                 direction=[l["direction"] for l in L], radiance=[l["radiance"] for l in L],
                 radius=[l["radius"] for l in L], angle=[l["angle"] for l in L],
                 normalize=[l["normalize"] for l in L], fade_distance=[l["fade_distance"] for l in L],
-                names=[l["name"] for l in L])
+                names=[l["name"] for l in L], **{key: [l[key] for l in L] for key in (
+                    "width", "height", "u_axis", "v_axis", "treat_as_point", "cone_angle", "cone_softness",
+                    "focus")})
         else:
             lights = S.Lights.empty()
         return S.Scene(camera=camera, shapes=shapes, meshes=meshes, materials=materials, lights=lights,

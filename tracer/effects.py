@@ -12,6 +12,7 @@ import numpy as np
 
 from tracer.material_terms import material_terms
 from tracer.scene import Scene
+from tracer.soft_shadows import has_area_lights
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    soft_shadows: bool = False  # area lights sampled N x N (tracer.soft_shadows)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -40,6 +42,8 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    soft = shadows and has_area_lights(scene)
+    n = scene.settings.light_samples
     reasons = (
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -47,11 +51,13 @@ def analyse(scene: Scene) -> Effects:
          "mirror or glass materials" if (mirror or transparent) else
          "no material with roughness < 0.5 or opacity < 1"),
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
+        ("soft_shadows", soft, f"area lights, {n} x {n} samples each" if soft else
+         ("no lights with a radius, size or angle" if shadows else "no shadows")),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
     )
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=reasons, soft_shadows=soft)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -69,7 +69,7 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, soft_shadows, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
@@ -77,6 +77,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
+    soft_shadows: None (no area lights: pruned) or `tracer.soft_shadows.SoftShadows`.
     """
     st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
     rr = 0.0
@@ -131,7 +132,8 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         vx, vy, vz = -dx, -dy, -dz
-        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack)
+        lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
+                                         soft_shadows)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -238,9 +240,10 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, soft_shadows, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); soft_shadows: None or
+    `tracer.soft_shadows.SoftShadows` (`tracer.soft_shadows.kernel_soft_shadows`)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -277,7 +280,8 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, soft_shadows, cm, ms,
+                                           None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -289,7 +293,7 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, soft_shadows=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
@@ -308,6 +312,7 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, soft_shadows, cm, 0,
+                       log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

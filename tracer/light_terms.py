@@ -11,18 +11,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracer.scene import DISTANT_LIGHT, POINT_LIGHT, Lights
+from tracer.scene import DISK_LIGHT, DISTANT_LIGHT, POINT_LIGHT, RECT_LIGHT, Lights
 
 
 @dataclass(frozen=True)
 class LightTerms:
     """Per light (L rows).
 
-    Point lights: C(d) = intensity / (pi * (fade^2 + d^2)), intensity = J, the radiant intensity.
-    Distant lights: C = irradiance / pi, constant.
+    Point (sphere) lights: C(d) = intensity / (pi * (fade^2 + d^2)), intensity = J, the radiant
+    intensity. Rect and disk lights (one-sided Lambertian emitters): J(theta) = intensity * cos theta,
+    intensity = L * area (normalize: L), theta from the light's -Z. Distant lights: C = irradiance / pi.
     """
 
-    intensity: np.ndarray   # (L,3) J for point lights, 0 for distant
+    intensity: np.ndarray   # (L,3) J for sphere lights, the on-axis J for rect/disk, 0 for distant
     irradiance: np.ndarray  # (L,3) E_perp for distant lights, 0 for point
 
 
@@ -40,6 +41,12 @@ def light_terms(lights: Lights) -> LightTerms:
                 intensity[i] = L / 4.0                 # L / (4 pi r^2) * pi r^2
             else:
                 intensity[i] = L * np.pi * r * r       # projected area of the sphere
+        elif lights.kind[i] in (RECT_LIGHT, DISK_LIGHT):
+            if lights.kind[i] == RECT_LIGHT:
+                area = float(lights.width[i]) * float(lights.height[i])
+            else:
+                area = np.pi * float(lights.radius[i]) ** 2
+            intensity[i] = L if lights.normalize[i] else L * area
         elif lights.kind[i] == DISTANT_LIGHT:
             half = 0.5 * float(lights.angle[i])
             if lights.normalize[i] or half <= 0.0:

@@ -11,6 +11,7 @@ from tracer import kernel
 from tracer.effects import Effects, analyse
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
+from tracer.soft_shadows import kernel_soft_shadows
 
 
 @dataclass(frozen=True)
@@ -43,13 +44,16 @@ class RenderResult:
     warnings: tuple = field(default=())
 
 
-def compile_kernel(scene: Scene, packed=None) -> float:
-    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken."""
+def compile_kernel(scene: Scene, packed=None, soft_shadows=...) -> float:
+    """Compile (or load from the on-disk cache) the kernel for this scene's types; seconds taken.
+    soft_shadows: the kernel argument (None = off); by default the one the scene calls for."""
     packed = pack(scene) if packed is None else packed
+    soft_shadows = kernel_soft_shadows(scene, packed) if soft_shadows is ... else soft_shadows
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    kernel.render_rows(packed, no_camera_media(), soft_shadows, 1, 1, 1, 0, 0, 0, image,
+                       counters)   # zero rows: types only
     return time.perf_counter() - t0
 
 
@@ -61,14 +65,15 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     warnings = []
     packed = pack(scene, warnings)
     media = camera_media(packed, scene)
+    soft_shadows = kernel_soft_shadows(scene, packed, warnings=warnings)
     t_build = time.perf_counter() - t0
-    t_jit = compile_kernel(scene, packed)
+    t_jit = compile_kernel(scene, packed, soft_shadows)
     image = np.zeros((s.height, s.width, 3))
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
-                       counters)
+    kernel.render_rows(packed, media, soft_shadows, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1,
+                       image, counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,

@@ -33,9 +33,11 @@ CAPSULE = 3  # params: (radius, h, -, -): cylinder |z|<=h plus hemispherical cap
 SHAPE_KIND_NAMES = {SPHERE: "sphere", BOX: "box", FRUSTUM: "frustum", CAPSULE: "capsule"}
 
 # Light kinds.
-POINT_LIGHT = 0    # SphereLight (treated as a point in this version)
-DISTANT_LIGHT = 1  # DistantLight
-LIGHT_KIND_NAMES = {POINT_LIGHT: "sphere", DISTANT_LIGHT: "distant"}
+POINT_LIGHT = 0    # SphereLight: a sphere of `radius` (an area light), or a point (radius 0 or treat_as_point)
+DISTANT_LIGHT = 1  # DistantLight: a cone of directions of full angle `angle` (soft when angle > 0)
+RECT_LIGHT = 2     # RectLight: width x height in the light's XY plane (u_axis, v_axis), emits along `direction`
+DISK_LIGHT = 3     # DiskLight: a disc of `radius` in the light's XY plane, emits along `direction`
+LIGHT_KIND_NAMES = {POINT_LIGHT: "sphere", DISTANT_LIGHT: "distant", RECT_LIGHT: "rect", DISK_LIGHT: "disk"}
 
 PERSPECTIVE = 0
 ORTHOGRAPHIC = 1
@@ -257,6 +259,14 @@ class Lights:
     the SDL writer. direction: the way the light travels (DistantLight -Z).
     fade_distance: the softening length fd of the point-light falloff J/(pi (fd^2 + d^2)),
     the same law POV-Ray's fade_power 2 evaluates.
+
+    Area lights (docs/shading.md, "Soft shadows"): a SphereLight with radius > 0 and not
+    treat_as_point, every RectLight and DiskLight, and a DistantLight with angle > 0. Rect and
+    disk lights are one-sided: they emit along `direction` (the light's -Z), from the plane
+    spanned by the unit axes `u_axis`, `v_axis` (the light's X and Y); `width`, `height` and
+    `radius` are world-space sizes (the transform's scale folded in).
+    Shaping (UsdLuxShapingAPI) about `direction`: `cone_angle` (half-angle, radians; the default
+    pi cuts nothing), `cone_softness`, `focus` (0: no focus). Distant lights are never shaped.
     """
 
     kind: np.ndarray         # (L,) int32
@@ -268,22 +278,76 @@ class Lights:
     normalize: np.ndarray    # (L,) bool
     fade_distance: np.ndarray  # (L,)
     names: tuple = ()
+    width: np.ndarray = None         # (L,) RectLight width (along u_axis), world units
+    height: np.ndarray = None        # (L,) RectLight height (along v_axis)
+    u_axis: np.ndarray = None        # (L,3) unit, the light's +X in world (rect, disk)
+    v_axis: np.ndarray = None        # (L,3) unit, the light's +Y in world
+    treat_as_point: np.ndarray = None  # (L,) bool: a SphereLight lit as a point (radius sets power only)
+    cone_angle: np.ndarray = None    # (L,) shaping:cone:angle, radians (default pi: no cone)
+    cone_softness: np.ndarray = None  # (L,) shaping:cone:softness (default 0)
+    focus: np.ndarray = None         # (L,) shaping:focus (default 0)
 
     def __post_init__(self):
         n = len(np.asarray(self.kind))
+        defaults = {"width": np.zeros(n), "height": np.zeros(n), "u_axis": np.tile([1.0, 0.0, 0.0], (n, 1)),
+                    "v_axis": np.tile([0.0, 1.0, 0.0], (n, 1)), "treat_as_point": np.zeros(n, dtype=bool),
+                    "cone_angle": np.full(n, np.pi), "cone_softness": np.zeros(n), "focus": np.zeros(n)}
+        for key, value in defaults.items():
+            if getattr(self, key) is None:
+                object.__setattr__(self, key, value)
         object.__setattr__(self, "kind", _frozen("lights.kind", self.kind, np.int32, (n,)))
         for key, shape in (("position", (n, 3)), ("direction", (n, 3)), ("radiance", (n, 3)),
-                           ("radius", (n,)), ("angle", (n,)), ("fade_distance", (n,))):
+                           ("radius", (n,)), ("angle", (n,)), ("fade_distance", (n,)), ("width", (n,)),
+                           ("height", (n,)), ("u_axis", (n, 3)), ("v_axis", (n, 3)), ("cone_angle", (n,)),
+                           ("cone_softness", (n,)), ("focus", (n,))):
             object.__setattr__(self, key, _frozen(f"lights.{key}", getattr(self, key), np.float64, shape))
         object.__setattr__(self, "normalize", _frozen("lights.normalize", self.normalize, np.bool_, (n,)))
+        object.__setattr__(self, "treat_as_point", _frozen("lights.treat_as_point", self.treat_as_point,
+                                                           np.bool_, (n,)))
         object.__setattr__(self, "names", _names("lights", self.names, n))
         for i in range(n):
-            if int(self.kind[i]) not in LIGHT_KIND_NAMES:
-                raise SceneError(f"light {self.names[i]}: unknown kind {int(self.kind[i])}")
+            kind = int(self.kind[i])
+            name = self.names[i]
+            if kind not in LIGHT_KIND_NAMES:
+                raise SceneError(f"light {name}: unknown kind {kind}")
             if self.fade_distance[i] <= 0:
-                raise SceneError(f"light {self.names[i]}: fade_distance must be positive")
-            if int(self.kind[i]) == DISTANT_LIGHT and abs(np.linalg.norm(self.direction[i]) - 1) > 1e-6:
-                raise SceneError(f"light {self.names[i]}: direction is not a unit vector")
+                raise SceneError(f"light {name}: fade_distance must be positive")
+            if kind != POINT_LIGHT and abs(np.linalg.norm(self.direction[i]) - 1) > 1e-6:
+                raise SceneError(f"light {name}: direction is not a unit vector")
+            if self.radius[i] < 0:
+                raise SceneError(f"light {name}: negative radius {self.radius[i]}")
+            if self.angle[i] < 0:
+                raise SceneError(f"light {name}: negative angle {self.angle[i]}")
+            if kind == DISTANT_LIGHT and self.angle[i] >= np.pi:
+                raise SceneError(f"light {name}: angle {np.degrees(self.angle[i])} degrees: a soft distant "
+                                 "light needs an angle below 180 degrees")
+            if kind == RECT_LIGHT and not (self.width[i] > 0 and self.height[i] > 0):
+                raise SceneError(f"light {name}: RectLight size {self.width[i]} x {self.height[i]} must be "
+                                 "positive")
+            if kind == DISK_LIGHT and not self.radius[i] > 0:
+                raise SceneError(f"light {name}: DiskLight radius {self.radius[i]} must be positive")
+            if kind in (RECT_LIGHT, DISK_LIGHT):
+                u, v, d = self.u_axis[i], self.v_axis[i], self.direction[i]
+                if (abs(np.linalg.norm(u) - 1) > 1e-6 or abs(np.linalg.norm(v) - 1) > 1e-6
+                        or abs(u @ v) > 1e-6 or abs(u @ d) > 1e-6 or abs(v @ d) > 1e-6):
+                    raise SceneError(f"light {name}: u_axis, v_axis, direction must be orthonormal")
+            if not (0 < self.cone_angle[i] <= np.pi) or not (0 <= self.cone_softness[i] <= 1) \
+                    or self.focus[i] < 0:
+                raise SceneError(f"light {name}: shaping cone angle {self.cone_angle[i]} (0, pi], softness "
+                                 f"{self.cone_softness[i]} [0, 1], focus {self.focus[i]} >= 0")
+
+    def is_area(self, i: int) -> bool:
+        """Whether light i has an extent (soft shadows), as docs/shading.md defines it."""
+        kind = int(self.kind[i])
+        if kind == POINT_LIGHT:
+            return bool(self.radius[i] > 0 and not self.treat_as_point[i])
+        if kind == DISTANT_LIGHT:
+            return bool(self.angle[i] > 0)
+        return True
+
+    def is_shaped(self, i: int) -> bool:
+        """Whether light i has a ShapingAPI cone or focus that changes its light."""
+        return bool(self.kind[i] != DISTANT_LIGHT and (self.cone_angle[i] < np.pi or self.focus[i] > 0))
 
     @staticmethod
     def empty() -> "Lights":
@@ -299,6 +363,10 @@ class Settings:
     """Everything that changes pixels apart from the scene content.
 
     spp is a perfect square n*n: stratified n x n sub-pixel centres, box filter.
+    light_samples N (per axis): every area light is sampled at N x N points per shading point,
+    POV-Ray's area_light grid; N = 1 lights from the centre (a point light). POV-Ray's shadow
+    average weights the grid uniformly only for N a power of two (1, 2, 4, 8, 16), so other values
+    are allowed but warned by `tracer.soft_shadows`.
     max_depth: bounces after the camera hit (POV-Ray max_trace_level = max_depth + 1);
     a path cut off by it contributes black.
     """
@@ -308,9 +376,10 @@ class Settings:
     spp: int = 1
     max_depth: int = 5
     seed: int = 0
+    light_samples: int = 4   # N: area lights are sampled on an N x N grid (N per axis; a power of two)
 
     def __post_init__(self):
-        for key in ("width", "height", "spp", "max_depth", "seed"):
+        for key in ("width", "height", "spp", "max_depth", "seed", "light_samples"):
             object.__setattr__(self, key, int(getattr(self, key)))
         if self.width < 1 or self.height < 1:
             raise SceneError(f"settings: resolution must be positive, got {self.width}x{self.height}")
@@ -319,6 +388,8 @@ class Settings:
             raise SceneError(f"settings: spp must be a perfect square (1, 4, 9, 16, ...), got {self.spp}")
         if self.max_depth < 0:
             raise SceneError("settings: max_depth must be >= 0")
+        if self.light_samples < 1:
+            raise SceneError(f"settings: light_samples must be >= 1, got {self.light_samples}")
 
     @property
     def samples_per_axis(self) -> int:

@@ -26,6 +26,11 @@ OFFSET = 2.0 ** -43
 NDL_MIN = 1.0e-10
 #: Most surfaces a shadow ray passes through before it is taken as blocked.
 MAX_SHADOW_CROSSINGS = 64
+#: One-sided emitters (RectLight, DiskLight) light nothing at or beyond 89.99 degrees from their axis:
+#: POV-Ray's area spotlight with radius = falloff = 89.99 (docs/shading.md, "Soft shadows").
+COS_ONE_SIDED = math.cos(math.radians(89.99))
+#: Area-light modes (`tracer.soft_shadows`): 0 = the point/distant path below, else sampled here.
+AREA_SPHERE, AREA_RECT, AREA_DISK, AREA_DISTANT = 1, 2, 3, 4
 
 
 @njit(inline="always", **JIT)
@@ -58,12 +63,158 @@ def shadow_transmittance(P, ox, oy, oz, dx, dy, dz, tmax, stack):
     return 0.0
 
 
+@njit(inline="always", **JIT)
+def grid_offset(k, n, circular):
+    """POV-Ray's area_light grid coordinate of sample k of n along one axis, in [-0.5, 0.5]
+    (samples on the edges), before the circular mapping; 0 for n = 1 (the light's centre)."""
+    if n == 1:
+        return 0.0
+    u = k / (n - 1) - 0.5
+    if circular:
+        u += 0.001
+    return u
+
+
+@njit(inline="always", **JIT)
+def shaping_factor(area, li, cos_a):
+    """UsdLux ShapingAPI attenuation at cos_a = cosine of the angle off the light's axis:
+    0 beyond the cone, 1 - smoothstep(angle; cone (1 - softness), cone), times cos_a^focus."""
+    c = min(max(cos_a, -1.0), 1.0)
+    theta = math.acos(c)
+    cone = area.cone[li]
+    if theta > cone:
+        return 0.0
+    f = 1.0
+    soft = area.softness[li]
+    if soft > 0.0:
+        lo = cone * (1.0 - soft)
+        if theta > lo:
+            t = (theta - lo) / (cone - lo)
+            f = 1.0 - t * t * (3.0 - 2.0 * t)
+    focus = area.focus[li]
+    if focus > 0.0:
+        f *= abs(c) ** focus
+    return f
+
+
+@njit(inline="always", **JIT)
+def _area_sample(P, area, li, mode, u, v, circular, a1x, a1y, a1z, a2x, a2y, a2z, px, py, pz):
+    """Sample (u, v) of light li seen from p: (unit l, distance, colour factor on the light's C)."""
+    if circular:
+        sf = max(abs(u), abs(v)) / math.sqrt(u * u + v * v)
+        u *= sf
+        v *= sf
+    if mode == AREA_DISTANT:
+        lx, ly, lz = normalize3(-P.l_dir[li, 0] + u * a1x + v * a2x, -P.l_dir[li, 1] + u * a1y + v * a2y,
+                                -P.l_dir[li, 2] + u * a1z + v * a2z)
+        return lx, ly, lz, math.inf, 1.0
+    sx = P.l_pos[li, 0] + u * a1x + v * a2x
+    sy = P.l_pos[li, 1] + u * a1y + v * a2y
+    sz = P.l_pos[li, 2] + u * a1z + v * a2z
+    lx, ly, lz = sx - px, sy - py, sz - pz
+    dist = math.sqrt(lx * lx + ly * ly + lz * lz)
+    if dist == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    lx, ly, lz = lx / dist, ly / dist, lz / dist
+    fd = P.l_fade[li]
+    fac = 1.0 / (math.pi * (fd * fd + dist * dist))
+    # cosine off the light's axis (the way it emits), seen from the sample toward p
+    cos_a = -(lx * area.emit[li, 0] + ly * area.emit[li, 1] + lz * area.emit[li, 2])
+    if area.one_sided[li]:
+        if cos_a < COS_ONE_SIDED:
+            return lx, ly, lz, dist, 0.0
+        fac *= cos_a
+    if area.shaped[li]:
+        fac *= shaping_factor(area, li, cos_a)
+    return lx, ly, lz, dist, fac
+
+
 @njit(**JIT)
-def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack):
+def area_light(P, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack):
+    """Light li sampled on its N x N grid (POV-Ray's area_light with area_illumination on).
+
+    Returns (C N.L summed, 3 values; highlight summed, 3 values; shadow rays traced), both already
+    multiplied by vis / N^2: every sample's direction and distance drive its diffuse and highlight
+    terms, and vis, the mean transmittance of the N^2 shadow rays, scales the light as a whole, as
+    POV-Ray's full area lighting does (trace.cpp ComputeFullAreaDiffuseLight).
+    """
+    mode = area.mode[li]
+    n = area.n[li]
+    circular = mode != AREA_RECT and n > 1   # n = 1: the centre itself, no mapping
+    if mode == AREA_SPHERE or mode == AREA_DISTANT:
+        # `orient`: axes perpendicular to the direction to the light's centre, POV-Ray's construction
+        if mode == AREA_DISTANT:
+            dx, dy, dz = -P.l_dir[li, 0], -P.l_dir[li, 1], -P.l_dir[li, 2]
+        else:
+            dx, dy, dz = normalize3(P.l_pos[li, 0] - px, P.l_pos[li, 1] - py, P.l_pos[li, 2] - pz)
+        if abs(abs(dz) - 1.0) < 0.01:
+            tx, ty, tz = 0.0, 1.0, 0.0
+        else:
+            tx, ty, tz = 0.0, 0.0, 1.0
+        a1x, a1y, a1z = normalize3(dy * tz - dz * ty, dz * tx - dx * tz, dx * ty - dy * tx)
+        a2x, a2y, a2z = normalize3(dy * a1z - dz * a1y, dz * a1x - dx * a1z, dx * a1y - dy * a1x)
+        size = area.size[li]
+        a1x, a1y, a1z = a1x * size, a1y * size, a1z * size
+        a2x, a2y, a2z = a2x * size, a2y * size, a2z * size
+    else:
+        a1x, a1y, a1z = area.axis1[li, 0], area.axis1[li, 1], area.axis1[li, 2]
+        a2x, a2y, a2z = area.axis2[li, 0], area.axis2[li, 1], area.axis2[li, 2]
+    if mode == AREA_DISTANT:
+        cr, cg, cb = P.l_irradiance[li, 0] / math.pi, P.l_irradiance[li, 1] / math.pi, P.l_irradiance[li, 2] / math.pi
+    else:
+        cr, cg, cb = P.l_intensity[li, 0], P.l_intensity[li, 1], P.l_intensity[li, 2]
+    dsum = 0.0
+    sr = 0.0
+    sg = 0.0
+    sb = 0.0
+    for j in range(n):
+        for i in range(n):
+            u = grid_offset(i, n, circular)
+            v = grid_offset(j, n, circular)
+            lx, ly, lz, dist, fac = _area_sample(P, area, li, mode, u, v, circular, a1x, a1y, a1z,
+                                                 a2x, a2y, a2z, px, py, pz)
+            if fac <= 0.0:
+                continue
+            ndl = nx * lx + ny * ly + nz * lz
+            if ndl <= NDL_MIN:
+                continue
+            dsum += fac * ndl
+            if ks > 0.0:
+                hx, hy, hz = normalize3(lx + vx, ly + vy, lz + vz)
+                ndh = nx * hx + ny * hy + nz * hz
+                if ndh > 0.0:
+                    s = ks * ndh ** n_exp * fac
+                    sr += s
+                    sg += s
+                    sb += s
+    if dsum <= 0.0 and sr <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0
+    # the shadow: every sample of the grid, whatever its shading (POV-Ray's quad-tree average,
+    # uniform for N a power of two)
+    vis = 0.0
+    for j in range(n):
+        for i in range(n):
+            u = grid_offset(i, n, circular)
+            v = grid_offset(j, n, circular)
+            lx, ly, lz, dist, fac = _area_sample(P, area, li, mode, u, v, circular, a1x, a1y, a1z,
+                                                 a2x, a2y, a2z, px, py, pz)
+            if dist == 0.0:
+                continue
+            side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
+            ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            vis += shadow_transmittance(P, ox, oy, oz, lx, ly, lz, dist, stack)
+    w = vis / (n * n) / (n * n)
+    return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n * n
+
+
+@njit(**JIT)
+def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, soft_shadows):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
     v points to the viewer. Returns (r, g, b, shadow rays traced).
+    soft_shadows: None (every light a point or a direction, one shadow ray each: Numba prunes the
+    branch) or `tracer.soft_shadows.SoftShadows`, whose lights with mode > 0 are sampled by `area_light`.
     """
     opacity = P.m_opacity[mat]
     dr = P.m_emission[mat, 0]
@@ -77,6 +228,18 @@ def local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, s
     spec_b = 0.0
     n_shadow = 0
     for li in range(P.l_kind.shape[0]):
+        if soft_shadows is not None:
+            if soft_shadows.mode[li] > 0:
+                cr, cg, cb, s_r, s_g, s_b, n_sh = area_light(P, soft_shadows, li, px, py, pz, gx, gy, gz,
+                                                             nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack)
+                n_shadow += n_sh
+                dr += ar * cr
+                dg += ag * cg
+                db += ab * cb
+                spec_r += s_r
+                spec_g += s_g
+                spec_b += s_b
+                continue
         if P.l_kind[li] == 0:
             lx, ly, lz = P.l_pos[li, 0] - px, P.l_pos[li, 1] - py, P.l_pos[li, 2] - pz
             dist = math.sqrt(lx * lx + ly * ly + lz * lz)

@@ -82,6 +82,10 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-depth", type=_non_negative_int, default=5,
                    help="bounces after the camera hit; 0 turns reflection and refraction off. "
                         "POV-Ray gets max_trace_level = N + 1 (default 5)")
+    p.add_argument("--light-samples", type=_positive(int), default=None, metavar="N",
+                   help="area lights (SphereLight radius, RectLight, DiskLight, DistantLight angle) are sampled "
+                        "on an N x N grid per shading point, N per axis; a power of two (1, 2, 4, 8, 16) keeps "
+                        "POV-Ray's grid average uniform; 1 lights from the centre (default 4)")
     p.add_argument("--camera", metavar="PATH", help="prim path of the camera (default: the stage's only camera, "
                                                     "else a camera framing the scene, with a warning)")
     p.add_argument("--frame", type=float, help="time code to render (default: the stage's start time code, "
@@ -182,7 +186,8 @@ def _load(args, report: Reporter):
     from usd_io import load_scene
     t0 = time.perf_counter()
     conv = load_scene(args.scene, frame=args.frame, camera=args.camera, width=args.res[0],
-                      height=args.res[1], spp=args.spp, max_depth=args.max_depth)
+                      height=args.res[1], spp=args.spp, max_depth=args.max_depth,
+                      **({} if args.light_samples is None else {"light_samples": args.light_samples}))
     seconds = time.perf_counter() - t0
     for w in conv.warnings:
         report.warn(w)
@@ -202,6 +207,7 @@ def _render_metadata(scene, seconds: float, engine: str) -> dict:
         "whitted:render_seconds": float(seconds),
         "whitted:spp": scene.settings.spp,
         "whitted:max_depth": scene.settings.max_depth,
+        "whitted:light_samples": scene.settings.light_samples,
         "whitted:camera": cam.name,
         "whitted:camera_eye": " ".join(repr(float(v)) for v in cam.eye),
         "whitted:camera_basis": " ".join(repr(float(v)) for v in (*cam.right, *cam.up, *cam.forward)),

@@ -1,0 +1,99 @@
+"""Soft shadows from area lights: the kernel argument `soft_shadows` (docs/shading.md, "Soft shadows").
+
+What: SphereLights with a radius (not treatAsPoint), RectLights, DiskLights and DistantLights
+with an angle are sampled on an N x N grid per shading point (N = `Settings.light_samples`, per
+axis). Each sample's direction and distance drive the diffuse and highlight terms; the mean
+transmittance of the N^2 shadow rays scales the light as a whole. Lights with a ShapingAPI cone
+or focus take the same path (one sample when they are points), so that the shaping law is applied.
+
+Why this exact pattern: it is POV-Ray 3.7's own `area_light` grid with `area_illumination on`
+(trace.cpp ComputeFullAreaDiffuseLight / TraceAreaLightShadowRay): samples u_i = i/(N-1) - 0.5
+on the edges of the light, the `circular` square-to-disc mapping (with its +0.001 offset) for
+discs, spheres and sun discs, `orient` axes (perpendicular to the direction to the light's
+centre) for spheres and distant lights, and a shadow fraction that multiplies the averaged
+unshadowed shading. So the two renderers agree at equal N, deterministically (no jitter).
+POV-Ray's quad-tree shadow average is uniform only for N a power of two; other N are warned.
+
+A scene without such lights gets None: the kernel is exactly the one-shadow-ray-per-light kernel
+(Numba prunes every `soft_shadows is not None` branch), and `force=True` returns a neutral value
+(every light on the point path) that changes no pixel.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+from tracer.scene import DISK_LIGHT, DISTANT_LIGHT, POINT_LIGHT, RECT_LIGHT, Scene
+from tracer.shade import AREA_DISK, AREA_DISTANT, AREA_RECT, AREA_SPHERE
+
+SoftShadows = namedtuple("SoftShadows", [
+    "mode",       # (L,) int64: 0 = point/distant path (one shadow ray), AREA_* = sampled
+    "n",          # (L,) int64: samples per axis (1 for a shaped point light)
+    "size",       # (L,) float64: length of both `orient` axes (sphere 2r, distant 2 tan(angle/2))
+    "axis1",      # (L,3) fixed axes (rect: width * X, height * Y; disk: 2r X, 2r Y)
+    "axis2",
+    "emit",       # (L,3) unit axis the light emits along (its -Z)
+    "one_sided",  # (L,) bool: Lambertian one-sided emitter (rect, disk)
+    "shaped",     # (L,) bool: ShapingAPI law applies
+    "cone",       # (L,) cone half-angle, radians
+    "softness",   # (L,)
+    "focus",      # (L,)
+])
+
+
+def is_power_of_two(n: int) -> bool:
+    return n >= 1 and (n & (n - 1)) == 0
+
+
+def has_area_lights(scene: Scene) -> bool:
+    lights = scene.lights
+    return any(lights.is_area(i) or lights.is_shaped(i) for i in range(len(lights)))
+
+
+def kernel_soft_shadows(scene: Scene, packed=None, force: bool = False, warnings: list | None = None):
+    """The `soft_shadows` kernel argument for `scene`: None when no light has an extent or a shape
+    (and not `force`); with `force`, a neutral value when none has."""
+    lights = scene.lights
+    n_lights = len(lights)
+    if not has_area_lights(scene) and not force:
+        return None
+    N = scene.settings.light_samples
+    if warnings is not None and has_area_lights(scene) and not is_power_of_two(N):
+        warnings.append(f"light_samples {N} is not a power of two: POV-Ray's area-light shadow average "
+                        "weights the grid unevenly, so the renderers will differ in penumbrae")
+    mode = np.zeros(n_lights, dtype=np.int64)
+    n = np.ones(n_lights, dtype=np.int64)
+    size = np.zeros(n_lights)
+    axis1 = np.zeros((n_lights, 3))
+    axis2 = np.zeros((n_lights, 3))
+    one_sided = np.zeros(n_lights, dtype=np.bool_)
+    shaped = np.zeros(n_lights, dtype=np.bool_)
+    for i in range(n_lights):
+        kind = int(lights.kind[i])
+        area = lights.is_area(i)
+        shaped[i] = lights.is_shaped(i)
+        if not (area or shaped[i]):
+            continue
+        n[i] = N if area else 1
+        if kind == POINT_LIGHT:
+            mode[i] = AREA_SPHERE
+            size[i] = 2.0 * lights.radius[i] if area else 0.0
+        elif kind == DISTANT_LIGHT:
+            mode[i] = AREA_DISTANT
+            size[i] = 2.0 * np.tan(0.5 * lights.angle[i])
+        elif kind == RECT_LIGHT:
+            mode[i] = AREA_RECT
+            axis1[i] = lights.width[i] * lights.u_axis[i]
+            axis2[i] = lights.height[i] * lights.v_axis[i]
+            one_sided[i] = True
+        elif kind == DISK_LIGHT:
+            mode[i] = AREA_DISK
+            axis1[i] = 2.0 * lights.radius[i] * lights.u_axis[i]
+            axis2[i] = 2.0 * lights.radius[i] * lights.v_axis[i]
+            one_sided[i] = True
+    return SoftShadows(mode=mode, n=n, size=size, axis1=axis1, axis2=axis2,
+                       emit=np.ascontiguousarray(lights.direction, dtype=np.float64).copy(),
+                       one_sided=one_sided, shaped=shaped, cone=lights.cone_angle.copy(),
+                       softness=lights.cone_softness.copy(), focus=lights.focus.copy())
