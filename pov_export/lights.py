@@ -6,6 +6,19 @@ colour by 2 / (1 + (d/fd)^2), so the colour is J / (2 pi fd^2) with
 Distant light: C = E / pi, a ``parallel`` light with no fade. POV-Ray only lets
 objects between a point and the plane through the light's ``location`` cast
 shadows, so that location is put beyond the scene's bounding sphere.
+
+Area lights (docs/shading.md, "Soft shadows"), N = settings.light_samples per axis, always with
+``area_illumination on`` (each sample's direction and distance shade) and no jitter:
+- SphereLight: ``area_light <2r,0,0>, <0,2r,0>, N, N circular orient``;
+- RectLight: ``area_light width*X, height*Y, N, N`` and DiskLight the same with 2r and
+  ``circular``, both as area spotlights ``spotlight radius 89.99 falloff 89.99 tightness 1``
+  pointing along the light's -Z: POV-Ray's spotlight law cos^tightness gives the one-sided
+  Lambertian J(theta) = J0 cos(theta), zero behind (without it every sub-light would radiate
+  both ways);
+- DistantLight with an angle: the parallel light with ``area_light`` of size 2 D tan(angle/2)
+  at its distance D, ``circular orient``: sample directions fill the sun's cone.
+N = 1 writes no area_light (the light's centre). ShapingAPI: ``spotlight radius = falloff =
+cone angle, tightness = focus`` (+1 for rect/disk); what that cannot say is warned.
 """
 
 from __future__ import annotations
@@ -15,10 +28,32 @@ import numpy as np
 from pov_export.literals import num, rgb, vec
 from pov_export.names import comment
 from tracer.light_terms import light_terms
-from tracer.scene import DISTANT_LIGHT, LIGHT_KIND_NAMES, POINT_LIGHT, Scene
+from tracer.scene import DISK_LIGHT, DISTANT_LIGHT, LIGHT_KIND_NAMES, POINT_LIGHT, RECT_LIGHT, Scene
+from tracer.soft_shadows import is_power_of_two
 
 #: POV-Ray ignores fade_distance at or below its EPSILON (point.cpp: fabs(Fade_Distance) > EPSILON).
 POV_EPSILON = 1.0e-10
+#: Spotlight half-angle of the one-sided emitters (POV-Ray's spotlights need angles below 90).
+ONE_SIDED_DEGREES = 89.99
+
+
+def _perpendicular_pair(size: float) -> str:
+    return f"{vec((size, 0.0, 0.0))}, {vec((0.0, size, 0.0))}"
+
+
+def _spotlight(position, direction, cone_deg: float, softness: float, tightness: float) -> str:
+    """``spotlight`` with radius/falloff from the cone (capped at 89.99) and the tightness."""
+    falloff = min(cone_deg, ONE_SIDED_DEGREES)
+    radius = min(cone_deg * (1.0 - softness), falloff)
+    target = np.asarray(position) + np.asarray(direction)
+    return (f" spotlight radius {num(radius)} falloff {num(falloff)} tightness {num(tightness)} "
+            f"point_at {vec(target)}")
+
+
+def _area(axes: str, n: int, extra: str = "") -> str:
+    if n <= 1:
+        return ""
+    return f" area_light {axes}, {n}, {n}{extra} area_illumination on"
 
 
 def parallel_light_anchor(bounds, direction) -> tuple[np.ndarray, np.ndarray]:
@@ -36,19 +71,45 @@ def lights_sdl(scene: Scene, bounds) -> str:
     """One ``light_source`` per light, each under a ``// <source path>`` comment."""
     lights = scene.lights
     terms = light_terms(lights)
+    n = scene.settings.light_samples
     blocks = []
     for i in range(len(lights)):
         kind = int(lights.kind[i])
         head = f"// light {comment(lights.names[i])}"
+        fd = float(lights.fade_distance[i])
+        pos = lights.position[i]
+        cone = float(np.degrees(lights.cone_angle[i]))
+        soft = float(lights.cone_softness[i])
+        focus = float(lights.focus[i])
         if kind == POINT_LIGHT:
-            fd = float(lights.fade_distance[i])
             colour = terms.intensity[i] / (2.0 * np.pi * fd * fd)
-            blocks.append(f"{head}\nlight_source {{ {vec(lights.position[i])}, {rgb(colour)} "
+            extra = _spotlight(pos, lights.direction[i], cone, soft, focus) if lights.is_shaped(i) else ""
+            if lights.is_area(i):
+                extra += _area(_perpendicular_pair(2.0 * float(lights.radius[i])), n, " circular orient")
+            blocks.append(f"{head}\nlight_source {{ {vec(pos)}, {rgb(colour)}{extra} "
+                          f"fade_distance {num(fd)} fade_power 2 }}")
+        elif kind in (RECT_LIGHT, DISK_LIGHT):
+            colour = terms.intensity[i] / (2.0 * np.pi * fd * fd)
+            shaped = lights.is_shaped(i)
+            extra = _spotlight(pos, lights.direction[i], cone if shaped else 90.0, soft if shaped else 0.0,
+                               1.0 + (focus if shaped else 0.0))
+            if kind == RECT_LIGHT:
+                axes = f"{vec(lights.width[i] * lights.u_axis[i])}, {vec(lights.height[i] * lights.v_axis[i])}"
+                extra += _area(axes, n)
+            else:
+                d = 2.0 * float(lights.radius[i])
+                extra += _area(f"{vec(d * lights.u_axis[i])}, {vec(d * lights.v_axis[i])}", n, " circular")
+            blocks.append(f"{head}\nlight_source {{ {vec(pos)}, {rgb(colour)}{extra} "
                           f"fade_distance {num(fd)} fade_power 2 }}")
         elif kind == DISTANT_LIGHT:
             location, target = parallel_light_anchor(bounds, lights.direction[i])
+            extra = ""
+            if lights.is_area(i):
+                dist = float(np.linalg.norm(location - target))
+                size = 2.0 * dist * np.tan(0.5 * float(lights.angle[i]))
+                extra = _area(_perpendicular_pair(size), n, " circular orient")
             blocks.append(f"{head}\nlight_source {{ {vec(location)}, {rgb(terms.irradiance[i] / np.pi)} "
-                          f"parallel point_at {vec(target)} }}")
+                          f"parallel point_at {vec(target)}{extra} }}")
         else:
             blocks.append(f"{head}: skipped, kind {kind} is not exported")
     return "\n".join(blocks)
@@ -62,7 +123,19 @@ def light_warnings(scene: Scene) -> list[str]:
         kind = int(lights.kind[i])
         if kind not in (POINT_LIGHT, DISTANT_LIGHT):
             out.append(f"{lights.names[i]}: light kind {LIGHT_KIND_NAMES.get(kind, kind)} is not exported to POV-Ray")
-        elif kind == POINT_LIGHT and lights.fade_distance[i] <= POV_EPSILON:
+        elif kind != DISTANT_LIGHT and lights.fade_distance[i] <= POV_EPSILON:
             out.append(f"{lights.names[i]}: fade_distance {lights.fade_distance[i]} <= 1e-10: POV-Ray would "
                        f"ignore it and not attenuate the light at all")
+        if lights.is_shaped(i):
+            cone = float(np.degrees(lights.cone_angle[i]))
+            if lights.cone_softness[i] > 0:
+                out.append(f"{lights.names[i]}: shaping:cone:softness {lights.cone_softness[i]:g}: POV-Ray's "
+                           "spotlight falloff is a cubic in cos(angle), USD's a smoothstep in the angle; "
+                           "the cone edges differ")
+            if cone >= 90.0:
+                out.append(f"{lights.names[i]}: shaping cone angle {cone:g} degrees: POV-Ray's spotlight cuts "
+                           f"at {ONE_SIDED_DEGREES} degrees and gives nothing behind the light")
+    if any(lights.is_area(i) for i in range(len(lights))) and not is_power_of_two(scene.settings.light_samples):
+        out.append(f"light_samples {scene.settings.light_samples} is not a power of two: POV-Ray's area-light "
+                   "shadow average weights its grid unevenly")
     return out

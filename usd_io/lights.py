@@ -8,14 +8,24 @@ with every input read at the conversion's time (unauthored inputs take the
 schema's fallback, e.g. a DistantLight's intensity of 50000); `normalize` is
 copied and applied later by `tracer.light_terms`, with the light's size.
 
-- SphereLight: a point at the light's origin (treatAsPoint or not: in this
-  version every SphereLight is a point, its radius only sets its power);
-  radius = inputs:radius times the transform's scale (a non-uniform scale is
-  warned and its geometric mean used).
-- DistantLight: travels along the light's -Z axis in world; angle in radians.
+- SphereLight: a sphere of radius inputs:radius times the transform's scale (a
+  non-uniform scale is warned and its geometric mean used) at the light's origin,
+  an area light (soft shadows); treatAsPoint = true keeps it a point, its radius
+  then only sets its power.
+- RectLight: inputs:width x inputs:height in the light's XY plane (scaled by the
+  transform's X and Y), one-sided, emitting along its -Z. DiskLight: a disc of
+  inputs:radius (scaled by the mean of the X and Y scales, warned when they differ),
+  one-sided, -Z. Both are area lights.
+- DistantLight: travels along the light's -Z axis in world; angle in radians
+  (soft shadows when > 0).
+- ShapingAPI (Sphere/Rect/Disk lights): shaping:cone:angle (half-angle, degrees),
+  shaping:cone:softness, shaping:focus, read when the schema is applied or the
+  inputs are authored. focusTint and IES profiles are warned and ignored.
+- A negative radius, or a zero or negative width, height or disc radius, is an
+  error naming the prim.
 - Other light types are warned once per type and skipped; so are the UsdLux
   features the shading contract does not honour (diffuse/specular multipliers,
-  shaping, shadow controls, light filters and linking) when a light authors them.
+  shadow controls, light filters and linking) when a light authors them.
 - No supported light at all: the default distant light of docs/shading.md.
 """
 
@@ -35,8 +45,7 @@ from usd_io.xforms import Transforms
 
 DEFAULT_LIGHT_NAME = "<default light>"
 # Light inputs the shading contract does not honour; warned when authored with another value.
-UNSUPPORTED_INPUTS = ("inputs:diffuse", "inputs:specular", "inputs:shaping:cone:angle",
-                      "inputs:shaping:cone:softness", "inputs:shaping:focus", "inputs:shaping:ies:file",
+UNSUPPORTED_INPUTS = ("inputs:diffuse", "inputs:specular", "inputs:shaping:focusTint", "inputs:shaping:ies:file",
                       "inputs:shadow:enable", "inputs:shadow:color", "inputs:shadow:distance",
                       "inputs:shadow:falloff", "collection:lightLink:includeRoot",
                       "collection:shadowLink:includeRoot")
@@ -50,29 +59,96 @@ def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: Scene
     """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder."""
     for prim in prims:
         path = str(prim.GetPath())
-        if prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight):
+        supported = (prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight) or prim.IsA(UsdLux.RectLight)
+                     or prim.IsA(UsdLux.DiskLight))
+        if supported:
             _warn_unsupported_inputs(prim, time, report)
-        if prim.IsA(UsdLux.SphereLight):
-            world = transforms.world(prim)
-            scale = _uniform_scale(world, path, report)
-            radius = _finite(prim, UsdLux.SphereLight(prim).GetRadiusAttr(), time)
-            if radius < 0 or scale == 0:
-                report.note("SphereLight with a negative radius or zero scale", path, noun="light", tail="skipped")
-                continue
-            builder.point_light(world[:3, 3], radiance(prim, time), radius=radius * scale,
-                                normalize=bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time)),
-                                fade_distance=fade_distance, name=path)
-        elif prim.IsA(UsdLux.DistantLight):
-            direction = transforms.world(prim)[:3, :3] @ np.array([0.0, 0.0, -1.0])
+        else:
+            report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+            continue
+        world = transforms.world(prim)
+        normalize = bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time))
+        common = dict(normalize=normalize, fade_distance=fade_distance, name=path)
+        if prim.IsA(UsdLux.DistantLight):
+            direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
             if not np.linalg.norm(direction) > 0:
                 report.note("DistantLight with a zero-scale transform", path, noun="light", tail="skipped")
                 continue
             angle = _finite(prim, UsdLux.DistantLight(prim).GetAngleAttr(), time)
-            builder.distant_light(direction, radiance(prim, time), angle=math.radians(angle),
-                                  normalize=bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time)),
-                                  fade_distance=fade_distance, name=path)
+            if angle < 0:
+                raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} is negative")
+            if angle >= 360:
+                raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} must be below 360 degrees")
+            builder.distant_light(direction, radiance(prim, time), angle=math.radians(angle), **common)
+            continue
+        frame = _light_frame(world)
+        if frame is None:
+            report.note(f"{prim.GetTypeName()} with a zero-scale transform", path, noun="light", tail="skipped")
+            continue
+        (u, su), (v, sv), (_, sz) = frame
+        emit = -np.cross(u, v)
+        shaping = _shaping(prim, time, report)
+        if prim.IsA(UsdLux.SphereLight):
+            scale = _uniform_scale(world, path, report)
+            radius = _finite(prim, UsdLux.SphereLight(prim).GetRadiusAttr(), time)
+            if radius < 0:
+                raise UsdLoadError.at(prim, f"SphereLight inputs:radius {radius} is negative")
+            treat = bool(UsdLux.SphereLight(prim).GetTreatAsPointAttr().Get(time))
+            builder.point_light(world[:3, 3], radiance(prim, time), radius=radius * scale, direction=emit,
+                                treat_as_point=treat, **shaping, **common)
+        elif prim.IsA(UsdLux.RectLight):
+            rect = UsdLux.RectLight(prim)
+            width = _finite(prim, rect.GetWidthAttr(), time)
+            height = _finite(prim, rect.GetHeightAttr(), time)
+            if not (width > 0 and height > 0):
+                raise UsdLoadError.at(prim, f"RectLight size inputs:width {width} x inputs:height {height} "
+                                            "must be positive")
+            if rect.GetTextureFileAttr().HasAuthoredValue():
+                report.note("RectLight inputs:texture:file is not supported (ignored)", path, noun="light")
+            builder.rect_light(world[:3, 3], width * su, height * sv, radiance(prim, time), u_axis=u, v_axis=v,
+                               **shaping, **common)
         else:
-            report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+            radius = _finite(prim, UsdLux.DiskLight(prim).GetRadiusAttr(), time)
+            if not radius > 0:
+                raise UsdLoadError.at(prim, f"DiskLight inputs:radius {radius} must be positive")
+            if abs(su - sv) > _UNIFORM_SCALE_TOLERANCE * max(su, sv):
+                report.note("DiskLight under a non-uniform X/Y scale: radius scaled by their geometric mean",
+                            path, noun="light")
+            builder.disk_light(world[:3, 3], radius * math.sqrt(su * sv), radiance(prim, time), u_axis=u,
+                               v_axis=v, **shaping, **common)
+
+
+def _light_frame(world: np.ndarray):
+    """((unit X, scale), (unit Y, scale), (unit Z, scale)) of the light's axes in world, with Y made
+    perpendicular to X (a shear is dropped); None for a singular transform."""
+    x = world[:3, :3] @ np.array([1.0, 0.0, 0.0])
+    y = world[:3, :3] @ np.array([0.0, 1.0, 0.0])
+    z = world[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    sx, sy, sz = (float(np.linalg.norm(a)) for a in (x, y, z))
+    if not (sx > 0 and sy > 0 and sz > 0):
+        return None
+    u = x / sx
+    v = y - (y @ u) * u
+    if not np.linalg.norm(v) > 0:
+        return None
+    v = v / np.linalg.norm(v)
+    return (u, sx), (v, sy), (np.cross(u, v), sz)
+
+
+def _shaping(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> dict:
+    """The ShapingAPI cone (half-angle, radians), softness and focus, when the light has them."""
+    shaping = UsdLux.ShapingAPI(prim)
+    attrs = (shaping.GetShapingConeAngleAttr(), shaping.GetShapingConeSoftnessAttr(), shaping.GetShapingFocusAttr())
+    if not (prim.HasAPI(UsdLux.ShapingAPI) or any(a and a.HasAuthoredValue() for a in attrs)):
+        return {}
+    angle, softness, focus = (_finite(prim, a, time) if a else d for a, d in zip(attrs, (90.0, 0.0, 0.0)))
+    cone = min(max(angle, 0.0), 180.0)
+    if cone != angle or not 0 <= softness <= 1 or focus < 0:
+        report.note("light shaping inputs out of range (cone angle clamped to [0, 180], softness to [0, 1], "
+                    "focus to >= 0)", str(prim.GetPath()), noun="light")
+    if cone <= 0:
+        raise UsdLoadError.at(prim, "shaping:cone:angle 0 lets no light out")
+    return dict(cone_angle=math.radians(cone), cone_softness=min(max(softness, 0.0), 1.0), focus=max(focus, 0.0))
 
 
 def add_default_light(camera: S.Camera, builder: SceneBuilder, fade_distance: float, report: Report,

@@ -122,15 +122,15 @@ def test_no_lights_gives_the_default_distant_light_with_a_warning(load):
 
 
 def test_unsupported_light_types_warn_once_per_type(load):
-    c, lights = lights_of(load, 'def RectLight "R1"\n{\n}\ndef RectLight "R2"\n{\n}\ndef DomeLight "Sky"\n{\n}\n'
-                                'def SphereLight "Bulb"\n{\n}\n')
+    c, lights = lights_of(load, 'def CylinderLight "R1"\n{\n}\ndef CylinderLight "R2"\n{\n}\n'
+                                'def DomeLight "Sky"\n{\n}\ndef SphereLight "Bulb"\n{\n}\n')
     assert lights.names == ("/Bulb",)
-    assert "RectLight lights are not supported yet: /R1, /R2 (2 lights) skipped" in c.warnings
+    assert "CylinderLight lights are not supported yet: /R1, /R2 (2 lights) skipped" in c.warnings
     assert "DomeLight lights are not supported yet: /Sky (1 light) skipped" in c.warnings
 
 
 def test_only_unsupported_lights_still_get_the_default_light(load):
-    c, lights = lights_of(load, 'def DiskLight "D"\n{\n}\n')
+    c, lights = lights_of(load, 'def CylinderLight "D"\n{\n}\n')
     assert lights.names == ("<default light>",)
     assert any(w.startswith("no supported lights in the stage") for w in c.warnings)
 
@@ -138,7 +138,7 @@ def test_only_unsupported_lights_still_get_the_default_light(load):
 def test_unhonoured_light_inputs_are_warned(load):
     c, _ = lights_of(load, 'def SphereLight "Bulb" (\n    prepend apiSchemas = ["ShapingAPI"]\n)\n{\n'
                            '    float inputs:diffuse = 0.5\n    float inputs:specular = 1\n'
-                           '    float inputs:shaping:cone:angle = 30\n}\n')
+                           '    asset inputs:shaping:ies:file = @profile.ies@\n}\n')
     assert "light inputs:diffuse is not supported (ignored): /Bulb (1 light)" in c.warnings
-    assert "light inputs:shaping:cone:angle is not supported (ignored): /Bulb (1 light)" in c.warnings
+    assert "light inputs:shaping:ies:file is not supported (ignored): /Bulb (1 light)" in c.warnings
     assert not any("inputs:specular" in w for w in c.warnings)  # authored at its fallback
