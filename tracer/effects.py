@@ -15,6 +15,7 @@ from tracer.environment import kernel_environment
 from tracer.fog import kernel_fog
 from tracer.material_terms import material_terms
 from tracer.scene import ORTHOGRAPHIC, Scene
+from tracer.soft_shadows import has_area_lights, kernel_soft_shadows
 from tracer.textures import kernel_textures, used_textures
 
 
@@ -22,7 +23,8 @@ from tracer.textures import kernel_textures, used_textures
 #: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
-KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field")
+KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field",
+               "soft_shadows")
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,7 @@ class Effects:
     environment: bool = False  # a DomeLight: escaping rays see it, local shading adds rho * Lbar
     textures: bool = False     # image textures on meshes with texture coordinates
     depth_of_field: bool = False   # thin-lens camera (tracer.depth_of_field)
+    soft_shadows: bool = False  # area lights sampled N x N (tracer.soft_shadows)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -66,6 +69,8 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    soft = shadows and has_area_lights(scene)
+    n = scene.settings.light_samples
     cam = scene.camera
     dof = dof_requested(cam) and cam.projection != ORTHOGRAPHIC
     dof_why = (f"thin lens f/{cam.f_stop:g} (pupil {pupil_diameter(cam):g}) focused at {cam.focus_distance:g}"
@@ -85,6 +90,8 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
          "mirror or glass materials" if (mirror or transparent) else
          "no material with roughness < 0.5 or opacity < 1"),
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
+        ("soft_shadows", soft, f"area lights, {n} x {n} samples each" if soft else
+         ("no lights with a radius, size or angle" if shadows else "no shadows")),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
         ("fog", fog, f"constant fog, distance {scene.atmosphere.distance:g}" if fog else "no atmosphere"),
@@ -97,22 +104,25 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
         return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True, textures=True,
-                       depth_of_field=True,
+                       depth_of_field=True, soft_shadows=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
                    environment=environment, textures=n_tex > 0,
-                   depth_of_field=dof, depth=depth, reasons=tuple(reasons))
+                   depth_of_field=dof, soft_shadows=soft, depth=depth, reasons=tuple(reasons))
 
 
-def kernel_args(scene: Scene, packed, effects: Effects, sources=None) -> tuple:
+def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: list | None = None) -> tuple:
     """The effect arguments of `tracer.kernel.render_rows`, in KERNEL_ARGS order (None = off).
-    sources: the triangle order `tracer.pack.pack` recorded (textures need it; recomputed if None)."""
+    sources: the triangle order `tracer.pack.pack` recorded (textures need it; recomputed if None);
+    warnings: a list that collects what the renderers will not agree on (light samples)."""
     return (True if effects.shadows else None,
             True if effects.refraction else None,
             kernel_fog(scene, packed, force=effects.forced) if effects.fog else None,
             kernel_environment(scene, packed, force=effects.forced) if effects.environment else None,
             kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None,
-            kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None)
+            kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None,
+            kernel_soft_shadows(scene, packed, force=effects.forced, warnings=warnings) if effects.soft_shadows
+            else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -83,7 +83,7 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env,
-                 textures, cm, ms, log):
+                 textures, soft_shadows, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     fog: None (no fog: pruned at compile time) or a `tracer.fog.FogArg` (module docstring).
@@ -97,6 +97,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
     textures: None (pruned), or `tracer.textures.TextureData` for textured albedo on meshes.
+    soft_shadows: None (no area lights: pruned) or `tracer.soft_shadows.SoftShadows`.
     """
     st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
     rr = 0.0
@@ -173,7 +174,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
         vx, vy, vz = -dx, -dy, -dz
         tri = part if P.obj_kind[obj] == MESH_OBJECT else -1
         lr, lg, lb, n_sh = local_shading(P, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack,
-                                         shadows, env, textures, tri, b1, b2)
+                                         shadows, soft_shadows, env, textures, tri, b1, b2)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -284,7 +285,7 @@ def new_ray_stack(max_depth):
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, shadows, refraction, fog, env, textures, lens, width, height, n_sub, max_depth, row0, row1,
+def render_rows(P, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, width, height, n_sub, max_depth, row0, row1,
                 image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
     cm: the camera rays' media (`tracer.pack.CameraMedia`); shadows, refraction...: the effect
@@ -292,7 +293,8 @@ def render_rows(P, cm, shadows, refraction, fog, env, textures, lens, width, hei
     fog: None or `tracer.fog.FogArg`; env: None or
     `tracer.environment.EnvKernel`;
     textures: None or `tracer.textures.TextureData`; lens: None (pinhole) or a
-    `tracer.depth_of_field.Lens` (thin lens, perspective cameras only: one lens sample per camera sample)."""
+    `tracer.depth_of_field.Lens` (thin lens, perspective cameras only: one lens sample per camera sample);
+    soft_shadows: None or `tracer.soft_shadows.SoftShadows` (`tracer.soft_shadows.kernel_soft_shadows`)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -347,7 +349,7 @@ def render_rows(P, cm, shadows, refraction, fog, env, textures, lens, width, hei
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
                     r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog,
-                                           env, textures, cm, ms, None)
+                                           env, textures, soft_shadows, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -359,7 +361,7 @@ def render_rows(P, cm, shadows, refraction, fog, env, textures, lens, width, hei
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None, textures=None):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None, textures=None, soft_shadows=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
@@ -381,6 +383,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     d = np.asarray(direction, dtype=np.float64)
     st = new_ray_stack(max_depth)
     rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, True, True, fog, env,
-                       textures, cm, 0, log)
+                       textures, soft_shadows, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

@@ -12,6 +12,7 @@ from tracer.depth_of_field import dof_warning
 from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
+from tracer.soft_shadows import kernel_soft_shadows
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx
         if packed is None:
             sources = []
             packed = pack(scene, None, sources)
-        fx = kernel_args(scene, packed, effects, sources)
+        fx = kernel_args(scene, packed, effects, sources, warnings)
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
@@ -76,7 +77,7 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     sources = []
     packed = pack(scene, warnings, sources)
     media = camera_media(packed, scene)
-    fx = kernel_args(scene, packed, effects, sources)
+    fx = kernel_args(scene, packed, effects, sources, warnings)
     if dof_warning(scene):
         warnings.append(dof_warning(scene))
     t_build = time.perf_counter() - t0

@@ -14,6 +14,7 @@ import pytest
 from hardcases import MPF, camera_rays, mp_vec, plane_frame, quad, render_checked, report
 from tracer import scene as S
 from tracer.builder import SceneBuilder, look_at_camera, scale, translate
+from tracer.effects import analyse, kernel_args
 from tracer.kernel import (KIND_REFLECT, KIND_TIR, KIND_TRANSMIT, L_D, L_DEPTH, L_ETA, L_FRESNEL, L_G,
                            L_KIND, L_MEDIA, L_NMED, L_O, L_OBJ, L_PARENT, L_W, trace_ray)
 from tracer.pack import camera_media, containing, no_camera_media, pack
@@ -436,7 +437,8 @@ def test_camera_inside_glass_agrees_with_povray():
     agree = float(np.max(np.abs(ours - pov)))
     # the same kernel with empty camera media (as before): the ball is entered, not left
     before = np.zeros_like(ours)
-    kernel.render_rows(pack(scene), no_camera_media(), True, True, None, None, None, None, 64, 48, 1, 4, 0, 48, before,
+    P = pack(scene)
+    kernel.render_rows(P, no_camera_media(), *kernel_args(scene, P, analyse(scene)), 64, 48, 1, 4, 0, 48, before,
                        np.zeros((48, kernel.N_COUNTERS), dtype=np.int64))
     differ = float(np.mean(np.abs(before - pov).max(axis=-1) > 0.1))
     report("camera inside glass vs POV-Ray", max_abs_difference=agree, without_media_differ=differ)

@@ -85,14 +85,9 @@ def test_f_stop_zero_is_the_pinhole_exactly():
     assert kernel_depth_of_field(scene.replace(camera=_camera(2.0, focus=0.0)), None) is None
     # the neutral lens of `--effects all` changes no pixel either
     P = pack(scene)
-    cm = camera_media(P, scene)
-    out = []
-    for lens in (None, kernel_depth_of_field(scene, P, force=True)):
-        image = np.zeros((H, W, 3))
-        counters = np.zeros((H, kernel.N_COUNTERS), dtype=np.int64)
-        kernel.render_rows(P, cm, lens, W, H, 4, 0, 0, H, image, counters)
-        out.append(image)
-    assert kernel_depth_of_field(scene, P, force=True) == Lens(0.0, 1.0)
+    forced = analyse(scene, force_all=True)
+    assert forced.depth_of_field
+    out = [render(scene).image, render(scene, effects=forced).image]
     assert np.array_equal(out[0], out[1]) and out[0].max() > 0
 
 
