@@ -30,13 +30,20 @@ def is_supported(path: str | os.PathLike) -> bool:
     return Path(path).suffix.lower() in DISPLAY_FORMATS | LINEAR_FORMATS
 
 
-def _to_buffer(rgb: np.ndarray) -> oiio.ImageBuf:
+def _to_buffer(rgb: np.ndarray, window: tuple[int, int, int, int] | None = None) -> oiio.ImageBuf:
+    """A float buffer of `rgb`; window (x, y, full width, full height): the pixels are the data window
+    of a larger image (a tile), at offset (x, y)."""
     rgb = np.ascontiguousarray(rgb, dtype=np.float32)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"expected an (H, W, 3) image, got shape {rgb.shape}")
     h, w, _ = rgb.shape
-    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
-    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), rgb)
+    spec = oiio.ImageSpec(w, h, 3, oiio.FLOAT)
+    x, y = 0, 0
+    if window is not None:
+        x, y, spec.full_width, spec.full_height = window
+        spec.x, spec.y, spec.full_x, spec.full_y = x, y, 0, 0
+    buf = oiio.ImageBuf(spec)
+    buf.set_pixels(oiio.ROI(x, x + w, y, y + h, 0, 1, 0, 3), rgb)
     return buf
 
 
@@ -50,15 +57,18 @@ def encode_display(rgb: np.ndarray) -> np.ndarray:
 
 
 def write_image(path: str | os.PathLike, rgb: np.ndarray, metadata: dict | None = None,
-                half: bool = True) -> Path:
-    """Write a linear image; the format follows the extension. Atomic: no partial file on failure."""
+                half: bool = True, window: tuple[int, int, int, int] | None = None) -> Path:
+    """Write a linear image; the format follows the extension. Atomic: no partial file on failure.
+
+    window (x, y, full width, full height): `rgb` is a tile of a larger image at (x, y); formats with
+    data windows (EXR) record it."""
     path = _check_target(path)
     if path.suffix.lower() in LINEAR_FORMATS:
-        buf = _to_buffer(rgb)
+        buf = _to_buffer(rgb, window)
         fmt = oiio.HALF if (half and path.suffix.lower() == ".exr") else oiio.FLOAT
         colourspace = LINEAR
     else:
-        buf = _to_buffer(encode_display(rgb))
+        buf = _to_buffer(encode_display(rgb), window)
         fmt = oiio.UINT8
         colourspace = SRGB
     return _write_atomic(buf, path, fmt, colourspace, metadata)

@@ -6,7 +6,8 @@ shear is reduced to a rotation with Gf.Matrix4d.Orthonormalize, as Gf.Frustum
 does (a non-uniform scale or shear is warned), so the basis is unit length and
 the film window keeps its authored aperture/focal ratio. Lens and filmback are in tenths of a
 scene unit (Gf.Camera's units), for orthographic cameras too; the window is
-conformed to the image aspect with the expandAperture policy, offsets unscaled.
+conformed to the image aspect with the expandAperture policy (or the RenderSettings'
+aspectRatioConformPolicy the caller passes), offsets unscaled.
 
 Choice: a named camera must exist and be a Camera (else `UsdLoadError` listing
 the stage's cameras); with none named, the stage's only camera, else the first
@@ -38,8 +39,10 @@ def stage_cameras(stage: Usd.Stage) -> list[Usd.Prim]:
 
 
 def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, transforms: Transforms,
-                  width: int, height: int, bounds: Gf.Range3d, report: Report) -> tuple[S.Camera, str | None]:
-    """The scene camera and its prim path (None for the default framing camera)."""
+                  width: int, height: int, bounds: Gf.Range3d, report: Report,
+                  conform: str = CONFORM_POLICY) -> tuple[S.Camera, str | None]:
+    """The scene camera and its prim path (None for the default framing camera); `conform` is the
+    aspectRatioConformPolicy (UsdRender) fitting the film window to the image."""
     cameras = stage_cameras(stage)
     listed = ", ".join(str(c.GetPath()) for c in cameras) or "none"
     if requested is not None:
@@ -57,16 +60,16 @@ def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, t
                         f"order, {prim.GetPath()} (the others: "
                         f"{', '.join(str(c.GetPath()) for c in cameras[1:])})")
     else:
-        camera = framing_camera(bounds, UsdGeom.GetStageUpAxis(stage), width, height)
+        camera = framing_camera(bounds, UsdGeom.GetStageUpAxis(stage), width, height, conform)
         report.warn(f"no camera in the stage: using a default camera framing the bounds, from "
                     f"{'-Y' if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else '+Z'} "
                     f"{DEFAULT_CAMERA_ELEVATION:g} degrees above the horizon")
         return camera, None
-    return usd_camera(prim, time, transforms, width, height, report), str(prim.GetPath())
+    return usd_camera(prim, time, transforms, width, height, report, conform), str(prim.GetPath())
 
 
 def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width: int, height: int,
-               report: Report) -> S.Camera:
+               report: Report, conform: str = CONFORM_POLICY) -> S.Camera:
     """The scene camera for a UsdGeom.Camera prim, its window conformed to width x height."""
     cam = UsdGeom.Camera(prim)
     world = transforms.world(prim)
@@ -85,7 +88,7 @@ def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width
     if cam.ComputeLinearExposureScale(time) != 1.0:
         report.note("camera exposure is not applied (the image is not scaled)", str(prim.GetPath()))
     unit = Gf.Camera.APERTURE_UNIT
-    h, v = conform_aperture(values["h"] * unit, values["v"] * unit, width / height, CONFORM_POLICY)
+    h, v = conform_aperture(values["h"] * unit, values["v"] * unit, width / height, conform)
     return S.Camera(eye=world[:3, 3], right=rotation[:, 0], up=rotation[:, 1], forward=-rotation[:, 2],
                     projection=S.ORTHOGRAPHIC if orthographic else S.PERSPECTIVE,
                     focal_length=values["focal"] * Gf.Camera.FOCAL_LENGTH_UNIT, h_aperture=h, v_aperture=v,
@@ -108,7 +111,8 @@ def _camera_rotation(prim: Usd.Prim, world: np.ndarray, report: Report) -> np.nd
     return rotation / np.linalg.norm(rotation, axis=0)
 
 
-def framing_camera(bounds: Gf.Range3d, up_axis: str, width: int, height: int) -> S.Camera:
+def framing_camera(bounds: Gf.Range3d, up_axis: str, width: int, height: int,
+                   conform: str = CONFORM_POLICY) -> S.Camera:
     """A camera with the schema's fallback lens that sees the whole bounding sphere of `bounds`.
 
     Y-up stages are seen from +Z looking down -Z, Z-up stages from -Y looking
@@ -124,7 +128,7 @@ def framing_camera(bounds: Gf.Range3d, up_axis: str, width: int, height: int) ->
     focal = definition.GetAttributeFallbackValue("focalLength") * Gf.Camera.FOCAL_LENGTH_UNIT
     h, v = conform_aperture(definition.GetAttributeFallbackValue("horizontalAperture") * unit,
                             definition.GetAttributeFallbackValue("verticalAperture") * unit,
-                            width / height, CONFORM_POLICY)
+                            width / height, conform)
     half_angle = math.atan(0.5 * min(h, v) / focal)
     distance = radius / math.sin(half_angle)
     e = math.radians(DEFAULT_CAMERA_ELEVATION)

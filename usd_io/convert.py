@@ -16,7 +16,7 @@ from pxr import Gf, Tf, Usd, UsdGeom
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
-from usd_io.camera import choose_camera
+from usd_io.camera import CONFORM_POLICY, choose_camera
 from usd_io.emit import GeometryEmitter
 from usd_io.lights import add_default_light, add_lights
 from usd_io.materials import MaterialTable
@@ -39,25 +39,30 @@ class Conversion:
 
 
 def load_scene(path, *, frame: float | None = None, camera: str | None = None, width: int = 320,
-               height: int = 240, spp: int = 1, max_depth: int = 5) -> Conversion:
+               height: int = 240, spp: int = 1, max_depth: int = 5, stage: Usd.Stage | None = None,
+               conform: str = CONFORM_POLICY) -> Conversion:
     """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
 
     frame: the time code to read (None: the stage's startTimeCode if it authors
     a time range, else Default). camera: the path of the Camera prim to render
-    through (None: see `usd_io.camera`).
+    through (None: see `usd_io.camera`). stage: the stage already opened from
+    `path` (`usd_io.stage.open_stage`), so a batch of frames opens it once.
+    conform: the aspectRatioConformPolicy fitting the film window to the image.
     """
     settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth)
     report = Report()
-    stage = open_stage(path, report)
+    if stage is None:
+        stage = open_stage(path, report)
     try:
-        return _convert(stage, str(path), report, settings, frame, camera)
+        return _convert(stage, str(path), report, settings, frame, camera, conform)
     except Tf.ErrorException as exc:
         raise UsdLoadError(f"USD failed while converting: {tf_message(exc)}", file=stage_file(stage)) from None
     except S.SceneError as exc:
         raise UsdLoadError(str(exc), file=stage_file(stage)) from None
 
 
-def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings, frame, camera) -> Conversion:
+def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings, frame, camera,
+             conform: str = CONFORM_POLICY) -> Conversion:
     time = choose_time(stage, frame, report)
     transforms = Transforms(time)
     builder = SceneBuilder()
@@ -65,7 +70,7 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     GeometryEmitter(builder, MaterialTable(builder, time, report), transforms, time, report).add(found)
     bounds = world_bounds(stage, time)
     scene_camera, camera_path = choose_camera(stage, camera, time, transforms, settings.width, settings.height,
-                                              bounds, report)
+                                              bounds, report, conform=conform)
     fade = fade_distance(bounds)
     add_lights(found.lights, time, transforms, builder, fade, report)
     if builder.light_count == 0:

@@ -13,7 +13,11 @@ import sys
 import time
 from pathlib import Path
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+from whitted.batch_args import BATCH_EPILOG, add_batch_options, add_stitch_parser, check_batch_args, cmd_stitch
+
+from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, UsageError
+
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "UsageError", "build_parser", "main"]
 
 DESCRIPTION = """\
 Whitted renders USD stages (.usd, .usda, .usdc, .usdz) with a Numba-compiled
@@ -25,20 +29,17 @@ examples:
   whitted render shot.usdc -o shot.png --res 1280 720 --spp 16 --camera /World/Cam
   whitted render scenes/whitted.usda -o pov.exr --engine povray
   whitted export scenes/whitted.usda -o whitted.pov
+  whitted render shot.usda -o 'out/shot.####.exr' --frames 1:24 --skip-existing
 """
 
 RENDER_HELP = """\
-Render one frame of a USD stage to an image. The format follows the output's
+Render a USD stage to an image, or many frames of many stages (see batch rendering below). The format follows the output's
 extension: .exr is linear scene-referred Rec.709 (half float, with render
 metadata); .png/.jpg/.tif are sRGB-encoded display images.
 
 It prints the effects simulated and skipped, the time split (load, JIT, build,
 trace, write) and rays per second. Exit code 0 done, 1 render failed, 2 usage.
 """
-
-
-class UsageError(Exception):
-    """A command-line problem found before any work (exit code 2)."""
 
 
 def _positive(kind):
@@ -71,12 +72,18 @@ def _spp(text):
     return n
 
 
-def _scene_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scene", help="the USD stage to read (.usd, .usda, .usdc, .usdz)")
-    p.add_argument("-o", "--output", required=True, action="append",
-                   help="output file; give -o more than once to write the same image in several formats")
-    p.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), default=(640, 480),
-                   help="image resolution in pixels (default 640 480)")
+def _scene_options(p: argparse.ArgumentParser, many: bool = False) -> None:
+    if many:
+        p.add_argument("scene", nargs="+", help="the USD stages to read (.usd, .usda, .usdc, .usdz), or "
+                                                "directories of them")
+    else:
+        p.add_argument("scene", help="the USD stage to read (.usd, .usda, .usdc, .usdz)")
+    p.add_argument("-o", "--output", required=not many, action="append",
+                   help="output file; give -o more than once to write the same image in several formats"
+                        + ("; a template (out/shot.####.exr, $F4, {stem}) for several frames or scenes; "
+                           "default: the RenderSettings' products" if many else ""))
+    p.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), default=None,
+                   help="image resolution in pixels (default: the RenderSettings' resolution, else 640 480)")
     p.add_argument("--spp", type=_spp, default=1,
                    help="samples per pixel, a perfect square n*n: stratified n x n, box filter (default 1)")
     p.add_argument("--max-depth", type=_non_negative_int, default=5,
@@ -84,8 +91,8 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
                         "POV-Ray gets max_trace_level = N + 1 (default 5)")
     p.add_argument("--camera", metavar="PATH", help="prim path of the camera (default: the stage's only camera, "
                                                     "else a camera framing the scene, with a warning)")
-    p.add_argument("--frame", type=float, help="time code to render (default: the stage's start time code, "
-                                               "or the default time if it has no time samples)")
+    p.add_argument("-f", "--frame", type=float, help="time code to render (default: the stage's start time "
+                                                     "code, or the default time if it has no time samples)")
     p.add_argument("-v", "--verbose", action="store_true", help="print every warning and more detail")
     p.add_argument("-q", "--quiet", action="store_true", help="print only errors")
 
@@ -99,8 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     r = sub.add_parser("render", help="render a USD stage to an image", description=RENDER_HELP,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    _scene_options(r)
+                       formatter_class=argparse.RawDescriptionHelpFormatter, epilog=BATCH_EPILOG)
+    _scene_options(r, many=True)
     r.add_argument("--threads", type=_positive(int), help="render threads (default: all cores)")
     r.add_argument("--effects", choices=("auto", "all"), default="auto",
                    help="auto: compile in only the effects the scene calls for (default); all: every effect "
@@ -140,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rewrite the self-regression baselines with this run's Whitted renders and say which changed")
     g.add_argument("-q", "--quiet", action="store_true", help="print only the totals")
     g.set_defaults(verbose=False)
+
+    add_batch_options(r)
+    add_stitch_parser(sub)
 
     e = sub.add_parser("export", help="write a USD stage as POV-Ray 3.7 SDL",
                        description="Write one frame of a USD stage as a self-contained POV-Ray 3.7 scene file. "
@@ -184,8 +194,9 @@ def _check_output(path: Path, allowed: set[str]) -> None:
 def _load(args, report: Reporter):
     from usd_io import load_scene
     t0 = time.perf_counter()
-    conv = load_scene(args.scene, frame=args.frame, camera=args.camera, width=args.res[0],
-                      height=args.res[1], spp=args.spp, max_depth=args.max_depth)
+    width, height = args.res or (640, 480)
+    conv = load_scene(args.scene, frame=args.frame, camera=args.camera, width=width,
+                      height=height, spp=args.spp, max_depth=args.max_depth)
     seconds = time.perf_counter() - t0
     for w in conv.warnings:
         report.warn(w)
@@ -212,57 +223,10 @@ def _render_metadata(scene, seconds: float, engine: str) -> dict:
 
 
 def cmd_render(args, report: Reporter) -> int:
-    from tracer.image import DISPLAY_FORMATS, LINEAR_FORMATS
-    outs = [Path(o) for o in args.output]
-    for out in outs:
-        _check_output(out, DISPLAY_FORMATS | LINEAR_FORMATS)
-    if args.threads:
-        import numba
-        numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-    conv, t_load = _load(args, report)
-    scene = conv.scene
-    if args.engine == "povray":
-        return _render_povray(args, scene, outs, t_load, report)
-    from tracer.render import render
-    result = render(scene, all_effects=args.effects == "all")
-    fx = result.effects
-    report.info(f"effects: {', '.join(fx.active) or 'none (local shading only)'}"
-                + (" (all forced on by --effects all)" if fx.forced else ""))
-    for name, why in fx.skipped:
-        report.info(f"  skipped {name}: {why}")
-    for w in result.warnings:
-        report.warn(w)
-    t_write = _write_all(outs, result.image, _render_metadata(scene, result.stats.trace_seconds, "whitted"),
-                         report)
-    st = result.stats
-    report.info(f"time: load {t_load:.2f}s, jit {st.jit_seconds:.2f}s, build {st.build_seconds:.2f}s, "
-                f"trace {st.trace_seconds:.2f}s, write {t_write:.2f}s")
-    report.info(f"rays: {st.rays:,} ({st.camera_rays:,} camera, {st.secondary_rays:,} secondary, "
-                f"{st.shadow_rays:,} shadow), {st.rays_per_second / 1e6:.2f} M rays/s")
-    return EXIT_FAILED if st.nonfinite_samples else EXIT_OK
-
-
-def _write_all(outs: list[Path], image, metadata: dict, report: Reporter) -> float:
-    """Write the image to every output; seconds taken."""
-    from tracer.image import write_image
-    t0 = time.perf_counter()
-    for out in outs:
-        write_image(out, image, metadata)
-        report.info(f"wrote {out}")
-    return time.perf_counter() - t0
-
-
-def _render_povray(args, scene, outs: list[Path], t_load: float, report: Reporter) -> int:
-    from pov_export.povray import render_povray
-    from pov_export.sdl import export_warnings
-    for w in export_warnings(scene):
-        report.warn(w)
-    res = render_povray(scene, threads=args.threads, timeout=args.timeout)
-    t_write = _write_all(outs, res.image, _render_metadata(scene, res.wall_seconds, "povray"), report)
-    trace = f"{res.trace_seconds:.2f}s" if res.trace_seconds is not None else "not reported"
-    report.info(f"time: load {t_load:.2f}s, povray process {res.wall_seconds:.2f}s "
-                f"(POV-Ray trace time {trace}), write {t_write:.2f}s")
-    return EXIT_OK
+    """One frame or a batch: whitted.plan finds every usage error first, whitted.batch renders."""
+    from whitted.batch import run
+    check_batch_args(args)
+    return run(args, report)
 
 
 def cmd_export(args, report: Reporter) -> int:
@@ -354,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     report = Reporter(args.quiet, args.verbose)
     command = {"render": cmd_render, "export": cmd_export, "compare": cmd_compare,
-               "regress": cmd_regress}[args.command]
+               "regress": cmd_regress, "stitch": cmd_stitch}[args.command]
     try:
         return command(args, report)
     except UsageError as exc:

@@ -1,0 +1,107 @@
+"""UsdRender settings a batch render honours, as plain data.
+
+The settings prim is the one named on the command line (`--settings`, husk's
+`-s`, usdrecord's `-rs`), else the stage's `renderSettingsPrimPath` metadata.
+Read from it: `resolution`, the `camera` relationship, `pixelAspectRatio`
+(only 1 is rendered; anything else is warned), `aspectRatioConformPolicy`
+(every policy but adjustPixelAspectRatio, which needs non-square pixels) and,
+from its `products`, each raster product's `productName` (the output path,
+frame tokens allowed, read at each frame since it may be animated). Not
+honoured yet, and warned when authored: dataWindowNDC, includedPurposes,
+materialBindingPurposes, render vars other than colour.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pxr import Sdf, Usd, UsdRender
+
+from usd_io.report import UsdLoadError, stage_file
+
+CONFORM_POLICIES = ("expandAperture", "cropAperture", "adjustApertureWidth", "adjustApertureHeight")
+
+
+@dataclass(frozen=True)
+class Product:
+    path: str
+    names: dict = field(default_factory=dict)   # time code (None = default) -> productName
+    static: str = ""
+
+    def name_at(self, frame: float | None) -> str:
+        return self.names.get(frame, self.static)
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    path: str
+    resolution: tuple[int, int]
+    camera: str | None
+    conform: str
+    products: tuple[Product, ...]
+    warnings: tuple[str, ...]
+
+    def output_names(self, frame: float | None) -> list[str]:
+        return [p.name_at(frame) for p in self.products if p.name_at(frame)]
+
+
+def read_render_settings(stage: Usd.Stage, prim_path: str | None = None,
+                         frames: list[float | None] = ()) -> RenderSettings | None:
+    """The settings at `prim_path` (or the stage's renderSettingsPrimPath; None if neither names one).
+
+    frames: the time codes productName is read at (it may be animated). Raises UsdLoadError
+    when a named prim does not exist or is not a RenderSettings prim.
+    """
+    if prim_path is None:
+        prim_path = stage.GetMetadata("renderSettingsPrimPath") or None
+        if not prim_path:
+            return None
+        origin = "the stage's renderSettingsPrimPath"
+    else:
+        origin = "--settings"
+    prim = stage.GetPrimAtPath(prim_path) if Sdf.Path.IsValidPathString(prim_path) else None
+    if not prim or not Sdf.Path(prim_path).IsAbsolutePath():
+        listed = ", ".join(str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdRender.Settings)) or "none"
+        raise UsdLoadError(f"render settings {prim_path} ({origin}) do not exist (the stage's "
+                           f"RenderSettings: {listed})", file=stage_file(stage))
+    if not prim.IsA(UsdRender.Settings):
+        raise UsdLoadError(f"{prim_path} ({origin}) is a {prim.GetTypeName() or 'typeless prim'}, not "
+                           "RenderSettings", file=stage_file(stage))
+    settings = UsdRender.Settings(prim)
+    warnings = []
+    res = settings.GetResolutionAttr().Get()
+    resolution = (int(res[0]), int(res[1]))
+    if resolution[0] <= 0 or resolution[1] <= 0:
+        raise UsdLoadError.at(prim, f"resolution {resolution[0]} x {resolution[1]} is not positive")
+    targets = settings.GetCameraRel().GetForwardedTargets()
+    camera = str(targets[0]) if targets else None
+    if len(targets) > 1:
+        warnings.append(f"{prim_path}: camera has {len(targets)} targets; using the first, {camera}")
+    aspect = float(settings.GetPixelAspectRatioAttr().Get())
+    if aspect != 1.0:
+        warnings.append(f"{prim_path}: pixelAspectRatio {aspect:g} is not supported: rendering square pixels")
+    conform = str(settings.GetAspectRatioConformPolicyAttr().Get())
+    if conform not in CONFORM_POLICIES:
+        warnings.append(f"{prim_path}: aspectRatioConformPolicy {conform} is not supported "
+                        "(it needs non-square pixels): using expandAperture")
+        conform = "expandAperture"
+    for name, attr in (("dataWindowNDC", settings.GetDataWindowNDCAttr()),
+                       ("includedPurposes", settings.GetIncludedPurposesAttr()),
+                       ("materialBindingPurposes", settings.GetMaterialBindingPurposesAttr())):
+        if attr.HasAuthoredValue():
+            warnings.append(f"{prim_path}: {name} is not honoured yet (ignored)")
+    products = []
+    for target in settings.GetProductsRel().GetForwardedTargets():
+        product = UsdRender.Product(stage.GetPrimAtPath(target))
+        if not product:
+            warnings.append(f"{prim_path}: product {target} is not a RenderProduct (ignored)")
+            continue
+        kind = str(product.GetProductTypeAttr().Get())
+        if kind != "raster":
+            warnings.append(f"{target}: productType {kind} is not supported (only raster; ignored)")
+            continue
+        attr = product.GetProductNameAttr()
+        names = {f: str(attr.Get(Usd.TimeCode.Default() if f is None else Usd.TimeCode(f)) or "")
+                 for f in frames}
+        products.append(Product(str(target), names, str(attr.Get() or "")))
+    return RenderSettings(str(prim.GetPath()), resolution, camera, conform, tuple(products), tuple(warnings))

@@ -1,0 +1,100 @@
+"""The batch options of `whitted render` (frames, templates, resume, stats, progress, RenderSettings,
+tiles) and the `whitted stitch` command. The work is in whitted.plan, whitted.batch, whitted.tiles."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from whitted.errors import EXIT_OK, UsageError
+from whitted.progress import MODES
+
+BATCH_EPILOG = """\
+batch rendering:
+  whitted render shot.usda -o 'out/shot.####.exr' --frames 1:24
+  whitted render shot.usda -o 'out/shot.$F4.exr' -f 1001 -n 10 -i 2       (husk style)
+  whitted render a.usda b.usda -o 'out/{stem}.####.exr' --frames 1:24x2,30
+  whitted render shots/ -o 'out/{stem}.####.exr' --frames 1:3 --skip-existing --stats run.json
+  whitted render shot.usda --frames 1:24 --tile-count 2 2 --tile-index 3 -o 'out/shot.####.exr'
+  whitted stitch out/shot.0001_tile*.exr -o out/shot.0001.exr
+
+Frame specs are usdrecord's: START[:END[xSTRIDE]] joined by commas. Output tokens:
+#### (zero-padded to the run's length; ####.## for decimals), $F4 / $F, {stem}.
+Without -o the stage's RenderSettings products name the outputs. Exit codes:
+0 every frame done or skipped, 1 a frame failed (the others still render),
+2 usage error (nothing rendered), 130 interrupted.
+"""
+
+
+def _tile_count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def _index(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
+    return value
+
+
+def add_batch_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("batch rendering (frames, outputs, resume, farms)")
+    g.add_argument("--frames", metavar="SPEC",
+                   help="frames to render, usdrecord's syntax: START[:END[xSTRIDE]][,...] e.g. 1:24, "
+                        "101:109x2, 1:2x0.5, 1,5,10:20 (the output needs a #### or $F4 placeholder)")
+    g.add_argument("-n", "--frame-count", type=_tile_count, metavar="COUNT",
+                   help="husk: render COUNT frames from -f/--frame (default: the stage's start)")
+    g.add_argument("-i", "--frame-inc", type=float, metavar="INC", help="husk: frame increment (default 1)")
+    g.add_argument("--skip-existing", action="store_true",
+                   help="skip frames whose outputs exist and read back as complete images (resume a run)")
+    g.add_argument("--stats", metavar="FILE", help="write a JSON run summary (per frame and totals) to FILE")
+    g.add_argument("--progress", choices=MODES, default="auto",
+                   help="auto: a bar when stderr is a terminal (default); alfred: ALF_PROGRESS n%% lines "
+                        "for Tractor/Deadline; bar; none")
+    g.add_argument("-s", "--settings", metavar="PRIM_PATH",
+                   help="RenderSettings prim to use (default: the stage's renderSettingsPrimPath); its "
+                        "resolution, camera, conform policy and products' productName are defaults that "
+                        "--res, --camera and -o override")
+    g.add_argument("--tile-count", nargs=2, type=_tile_count, metavar=("X", "Y"),
+                   help="split the image into X x Y tiles and render only --tile-index")
+    g.add_argument("--tile-index", type=_index, metavar="I",
+                   help="the tile to render, 0-based, row-major from the top-left (default 0)")
+    g.add_argument("--tile-suffix", default="_tile%d",
+                   help="inserted before the output's extension for a tile (default _tile%%d); or put "
+                        "{tile} in the output")
+
+
+def check_batch_args(args) -> None:
+    if args.stats and not Path(args.stats).resolve().parent.is_dir():
+        raise UsageError(f"{args.stats}: --stats directory {Path(args.stats).parent} does not exist")
+
+
+def add_stitch_parser(sub) -> None:
+    s = sub.add_parser("stitch", help="assemble tiles rendered with --tile-count into the full image",
+                       description="Paste tiles written by `whitted render --tile-count X Y --tile-index I` "
+                                   "into one image, pixel for pixel (identical to rendering it whole). "
+                                   "Every tile of the image must be given, each once. Exit 0 done, "
+                                   "1 a tile cannot be read or the tiles do not fit, 2 usage.")
+    s.add_argument("tiles", nargs="+", help="the tile images (any order)")
+    s.add_argument("-o", "--output", required=True, help="the full image (same format as the tiles)")
+    s.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    s.set_defaults(verbose=False)
+
+
+def cmd_stitch(args, report) -> int:
+    from whitted.tiles import stitch
+    out = Path(args.output)
+    if not out.parent.is_dir():
+        raise UsageError(f"{out}: output directory {out.parent} does not exist")
+    stitch(args.tiles, str(out))
+    report.info(f"stitched {len(args.tiles)} tiles into {out}")
+    return EXIT_OK

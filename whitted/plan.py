@@ -1,0 +1,167 @@
+"""A batch render's plan: which scenes, which frames, which outputs; every usage error found up front.
+
+Scenes are the positional arguments, a directory standing for every
+.usd/.usda/.usdc/.usdz file in it (sorted by name, not recursive). Frames come
+from `--frames SPEC` (usdrecord), or `-f START -n COUNT -i INC` (husk), or one
+`--frame`, or none (the stage's own start). Resolution, camera and conform
+policy come from the command line, else the stage's RenderSettings, else the
+defaults; outputs from -o, else the RenderSettings' products. Each stage is
+opened once here and reused for all its frames. Nothing renders until the
+whole plan is valid: a missing template, two frames writing one file or an
+output directory that does not exist is a UsageError before the first frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from whitted.errors import UsageError
+from whitted.outputs import Template, format_frame
+from whitted.tiles import Tile, tile_path, tile_window
+
+USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+DEFAULT_RES = (640, 480)
+
+
+@dataclass
+class Job:
+    scene: Path
+    frame: float | None          # what load_scene reads (None: the stage's start, or Default)
+    number: float                # the frame number in file names and logs
+    outputs: tuple[Path, ...]
+    width: int
+    height: int
+    camera: str | None
+    conform: str
+    tile: Tile | None = None
+
+    @property
+    def label(self) -> str:
+        return format_frame(self.number)
+
+
+@dataclass
+class ScenePlan:
+    path: Path
+    stage: object = None         # the open Usd.Stage, dropped once its frames are done
+    error: str | None = None     # the stage could not be opened or its settings read
+    warnings: list[str] = field(default_factory=list)
+    jobs: list[Job] = field(default_factory=list)
+
+
+def scene_files(names: list[str]) -> list[Path]:
+    """The positional arguments with each directory replaced by its USD files, sorted."""
+    files = []
+    for name in names:
+        path = Path(name)
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.suffix.lower() in USD_SUFFIXES and p.is_file())
+            if not found:
+                raise UsageError(f"{path}: no .usd, .usda, .usdc or .usdz file in this directory")
+            files.extend(found)
+        else:
+            files.append(path)
+    return files
+
+
+def requested_frames(args) -> list[float | None] | None:
+    """The frames asked for; None when -n with no -f asks for the stage's start (resolved per scene)."""
+    from usd_io.framespec import FrameSpecError, husk_frames, parse_frame_spec
+    husk = args.frame_count is not None or args.frame_inc is not None
+    if args.frames is not None and (husk or args.frame is not None):
+        raise UsageError("--frames and -f/--frame, -n/--frame-count, -i/--frame-inc are exclusive: "
+                         "give one frame specification")
+    try:
+        if args.frames is not None:
+            return parse_frame_spec(args.frames)
+        if husk:
+            if args.frame is None:
+                return None
+            return husk_frames(args.frame, args.frame_count or 1, args.frame_inc or 1.0)
+    except FrameSpecError as exc:
+        raise UsageError(str(exc)) from None
+    return [args.frame]
+
+
+def build_plan(args, report) -> list[ScenePlan]:
+    from usd_io import UsdLoadError
+    from usd_io.framespec import FrameSpecError, husk_frames
+    from usd_io.render_settings import read_render_settings
+    from usd_io.report import Report
+    from usd_io.stage import open_stage
+    from whitted.cli import _check_output
+    from tracer.image import DISPLAY_FORMATS, LINEAR_FORMATS
+
+    templates = [Template(o) for o in (args.output or [])]
+    frames = requested_frames(args)
+    count = len(frames) if frames is not None else (args.frame_count or 1)
+    if count > 1:
+        for t in templates:
+            if not t.has_frame:
+                raise UsageError(f"output {t.text!r} has no frame placeholder and {count} frames are asked "
+                                 "for: put #### (or $F4) in it, e.g. out/shot.####.exr")
+    scenes = scene_files(args.scene)
+    tiles = getattr(args, "tile_count", None)
+    if getattr(args, "tile_index", None) is not None and tiles is None:
+        raise UsageError("--tile-index needs --tile-count X Y")
+    plans, claimed = [], {}
+    for path in scenes:
+        sp = ScenePlan(path)
+        plans.append(sp)
+        stage_report = Report()
+        try:
+            sp.stage = open_stage(path, stage_report)
+            settings = read_render_settings(sp.stage, args.settings, [] if frames is None else frames)
+        except UsdLoadError as exc:
+            if args.settings is not None and sp.stage is not None:
+                raise UsageError(str(exc)) from None
+            sp.error, sp.stage = str(exc), None
+            continue
+        sp.warnings.extend(stage_report.warnings())
+        if settings is not None:
+            sp.warnings.extend(settings.warnings)
+        start = float(sp.stage.GetStartTimeCode())
+        scene_frames = frames
+        if scene_frames is None:   # -n COUNT without -f: count frames from the stage's start
+            try:
+                scene_frames = husk_frames(start, args.frame_count or 1, args.frame_inc or 1.0)
+            except FrameSpecError as exc:
+                raise UsageError(str(exc)) from None
+            if settings is not None:
+                settings = read_render_settings(sp.stage, settings.path, scene_frames)
+        width, height = args.res or (settings.resolution if settings else DEFAULT_RES)
+        camera = args.camera or (settings.camera if settings else None)
+        conform = settings.conform if settings else "expandAperture"
+        tile = None
+        if tiles is not None:
+            tile = tile_window(width, height, tiles[0], tiles[1], args.tile_index or 0)
+        for frame in scene_frames:
+            number = start if frame is None else frame
+            if templates:
+                names = [t.expand(number, path.stem) for t in templates]
+            else:
+                products = settings.output_names(frame) if settings else []
+                if not products:
+                    raise UsageError(f"{path}: no output: give -o (or author a RenderProduct with a "
+                                     "productName in the stage's RenderSettings)")
+                product_templates = [Template(p) for p in products]
+                if len(scene_frames) > 1 and not all(t.has_frame for t in product_templates):
+                    raise UsageError(f"{path}: productName {products[0]!r} of {settings.path} has no frame "
+                                     f"placeholder and {len(scene_frames)} frames are asked for: give -o with "
+                                     "#### or $F4, or put $F4 in the productName")
+                names = [t.expand(number, path.stem) for t in product_templates]
+            if tile is not None:
+                names = [tile_path(n, tile, args.tile_suffix) for n in names]
+            outs = tuple(Path(n) for n in names)
+            for out in outs:
+                _check_output(out, DISPLAY_FORMATS | LINEAR_FORMATS)
+                key = out.resolve()
+                if key in claimed:
+                    other = claimed[key]
+                    raise UsageError(f"{out}: written by two renders ({other} and {path} frame "
+                                     f"{format_frame(number)}): give a template with #### for frames and "
+                                     "{stem} for scenes")
+                claimed[key] = f"{path} frame {format_frame(number)}"
+            sp.jobs.append(Job(path, frame, number, outs, width, height, camera, conform, tile))
+    return plans
