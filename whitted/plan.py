@@ -145,12 +145,8 @@ def build_plan(args, report) -> list[ScenePlan]:
                 if not products:
                     raise UsageError(f"{path}: no output: give -o (or author a RenderProduct with a "
                                      "productName in the stage's RenderSettings)")
-                product_templates = [Template(p) for p in products]
-                if len(scene_frames) > 1 and not all(t.has_frame for t in product_templates):
-                    raise UsageError(f"{path}: productName {products[0]!r} of {settings.path} has no frame "
-                                     f"placeholder and {len(scene_frames)} frames are asked for: give -o with "
-                                     "#### or $F4, or put $F4 in the productName")
-                names = [t.expand(number, path.stem) for t in product_templates]
+                # a productName may be animated instead of holding a frame token: collisions are caught below
+                names = [Template(p).expand(number, path.stem) for p in products]
             if tile is not None:
                 names = [tile_path(n, tile, args.tile_suffix) for n in names]
             outs = tuple(Path(n) for n in names)
@@ -159,8 +155,9 @@ def build_plan(args, report) -> list[ScenePlan]:
                 key = out.resolve()
                 if key in claimed:
                     other = claimed[key]
+                    source = "-o" if templates else f"the productName of {settings.path}"
                     raise UsageError(f"{out}: written by two renders ({other} and {path} frame "
-                                     f"{format_frame(number)}): give a template with #### for frames and "
+                                     f"{format_frame(number)}): {source} needs #### (or $F4) for frames and "
                                      "{stem} for scenes")
                 claimed[key] = f"{path} frame {format_frame(number)}"
             sp.jobs.append(Job(path, frame, number, outs, width, height, camera, conform, tile))

@@ -120,7 +120,7 @@ def test_two_scenes_one_output_is_a_usage_error(tmp_path, capsys):
     other = tmp_path / "other.usda"
     other.write_text(ANIM.read_text())
     code, text = _run(["render", ANIM, other, "-o", tmp_path / "x.####.exr", *SMALL], capsys)
-    assert code == EXIT_USAGE and "written by two renders" in text and "{stem}" in text
+    assert code == EXIT_USAGE and "written by two renders" in text and "{stem} for scenes" in text
     assert not list(tmp_path.glob("*.exr"))
 
 
