@@ -214,61 +214,93 @@ def _interrupt_on_sigterm():
         return None
 
 
+def is_complete(job: Job) -> bool:
+    """Every output of `job` exists and reads back whole (what --skip-existing skips)."""
+    w, h = (job.tile.x1 - job.tile.x0, job.tile.y1 - job.tile.y0) if job.tile else (job.width, job.height)
+    return bool(job.outputs) and all(complete_image(o, w, h) for o in job.outputs)
+
+
+def attempt(args, sp: ScenePlan, job: Job, state: _SceneState, report, single: bool, known) -> FrameRecord:
+    """render_job, with the packages' errors (and bugs) turned into a failed record."""
+    t0 = time.perf_counter()
+    try:
+        return render_job(args, sp, job, state, report, single)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:
+        message = str(exc) if isinstance(exc, known) else f"internal error: {type(exc).__name__}: {exc}"
+        if not isinstance(exc, known) and report.verbose:
+            traceback.print_exc(file=report.stream)
+        return _record(job, FAILED, seconds=time.perf_counter() - t0, error=message)
+
+
+def emit(rec: FrameRecord, job: Job, report) -> None:
+    """The frame's line, or its error line naming the frame (the message names the file and prim)."""
+    if rec.status == FAILED:
+        report.error(f"frame {job.label}{f' tile {job.tile.index}' if job.tile else ''}: {rec.error}")
+    else:
+        report.info(_frame_line(rec, job.label))
+
+
+def scene_failed(sp: ScenePlan, report) -> FrameRecord:
+    report.error(sp.error)
+    return FrameRecord(scene=str(sp.path), frame=None, output=None, outputs=[], status=FAILED, error=sp.error)
+
+
+def _run_local(args, plans: list[ScenePlan], report, progress, records: list, single: bool) -> None:
+    """Every job in this process, in order; KeyboardInterrupt propagates after recording the frame."""
+    from whitted.cli import _known_failures
+    known = _known_failures()
+    for sp in plans:
+        progress.clear()
+        if sp.error is not None:
+            records.append(scene_failed(sp, report))
+            continue
+        for w in sp.warnings:
+            report.warn(w)
+        state = _SceneState()
+        for job in sp.jobs:
+            progress.clear()
+            if args.skip_existing and is_complete(job):
+                rec = _record(job, SKIPPED)
+            else:
+                t0 = time.perf_counter()
+                try:
+                    rec = attempt(args, sp, job, state, report, single, known)
+                except KeyboardInterrupt:
+                    records.append(_record(job, INTERRUPTED, seconds=time.perf_counter() - t0))
+                    raise
+            emit(rec, job, report)
+            records.append(rec)
+            progress.advance()
+        sp.stage = None   # release the stage once its frames are done
+
+
 def run(args, report) -> int:
     """Plan (UsageError before anything renders), render every job, report, write --stats; the exit code."""
-    from whitted.cli import _known_failures
     started = datetime.datetime.now().astimezone()
     t_start = time.perf_counter()
-    if args.threads:
+    dask_address = getattr(args, "dask", None)
+    if dask_address:
+        from whitted.dask_batch import check_address
+        check_address(dask_address)
+    if args.threads and not dask_address:
         import numba
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     plans = build_plan(args, report)
     jobs = [j for sp in plans for j in sp.jobs]
     single = len(jobs) + sum(sp.error is not None for sp in plans) == 1
     progress = make_progress(args.progress, len(jobs), report.stream)
-    known = _known_failures()
     records: list[FrameRecord] = []
     interrupted = False
     previous = _interrupt_on_sigterm()
     progress.start()
     try:
-        for sp in plans:
-            progress.clear()
-            if sp.error is not None:
-                report.error(sp.error)
-                records.append(FrameRecord(scene=str(sp.path), frame=None, output=None, outputs=[],
-                                           status=FAILED, error=sp.error))
-                continue
-            for w in sp.warnings:
-                report.warn(w)
-            state = _SceneState()
-            for job in sp.jobs:
-                progress.clear()
-                if args.skip_existing and job.outputs and all(
-                        complete_image(o, job.tile.x1 - job.tile.x0 if job.tile else job.width,
-                                       job.tile.y1 - job.tile.y0 if job.tile else job.height)
-                        for o in job.outputs):
-                    rec = _record(job, SKIPPED)
-                else:
-                    t0 = time.perf_counter()
-                    try:
-                        rec = render_job(args, sp, job, state, report, single)
-                    except KeyboardInterrupt:
-                        records.append(_record(job, INTERRUPTED, seconds=time.perf_counter() - t0))
-                        raise
-                    except Exception as exc:
-                        message = str(exc) if isinstance(exc, known) else \
-                            f"internal error: {type(exc).__name__}: {exc}"
-                        rec = _record(job, FAILED, seconds=time.perf_counter() - t0, error=message)
-                        if not isinstance(exc, known) and report.verbose:
-                            traceback.print_exc(file=report.stream)
-                if rec.status == FAILED:
-                    report.error(f"frame {job.label}{f' tile {job.tile.index}' if job.tile else ''}: {rec.error}")
-                else:
-                    report.info(_frame_line(rec, job.label))
-                records.append(rec)
-                progress.advance()
-            sp.stage = None   # release the stage once its frames are done
+        if dask_address:
+            from whitted.dask_batch import run_dask
+            run_dask(args, dask_address, plans, report, progress, records)
+        else:
+            _run_local(args, plans, report, progress, records, single)
     except KeyboardInterrupt:
         interrupted = True
     finally:

@@ -17,6 +17,7 @@ batch rendering:
   whitted render shots/ -o 'out/{stem}.####.exr' --frames 1:3 --skip-existing --stats run.json
   whitted render shot.usda --frames 1:24 --tile-count 2 2 --tile-index 3 -o 'out/shot.####.exr'
   whitted stitch out/shot.0001_tile*.exr -o out/shot.0001.exr
+  whitted render shot.usda -o 'out/shot.####.exr' --frames 1:240 --dask tcp://scheduler:8786
 
 Frame specs are usdrecord's: START[:END[xSTRIDE]] joined by commas. Output tokens:
 #### (zero-padded to the run's length; ####.## for decimals), $F4 / $F, {stem}.
@@ -68,6 +69,9 @@ def add_batch_options(p: argparse.ArgumentParser) -> None:
                    help="split the image into X x Y tiles and render only --tile-index")
     g.add_argument("--tile-index", type=_index, metavar="I",
                    help="the tile to render, 0-based, row-major from the top-left (default 0)")
+    g.add_argument("--dask", metavar="ADDRESS",
+                   help="render the frames (and tiles) as Dask tasks: a scheduler address (tcp://host:8786) "
+                        "or local[:N] for N local worker processes (needs dask[distributed])")
     g.add_argument("--tile-suffix", default="_tile%d",
                    help="inserted before the output's extension for a tile (default _tile%%d); or put "
                         "{tile} in the output")

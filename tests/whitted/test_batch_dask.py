@@ -1,0 +1,63 @@
+"""Batch rendering, step 6: --dask local:2 on a real LocalCluster of two worker processes: the same
+pixels as a local render, skip-existing, a failing frame reported while the others render, progress
+lines streamed back as frames complete, the stats in plan order."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tracer.image import read_image
+from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
+
+ANIM = Path(__file__).parent / "data" / "anim.usda"
+SMALL = ["--res", "32", "24"]
+BROKEN_AT_2 = ANIM.read_text().replace("float focalLength.timeSamples = {1: 50, 3: 70}",
+                                       "float focalLength.timeSamples = {1: 50, 2: 0, 3: 70}")
+
+
+def _run(argv, capsys):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out + out.err
+
+
+@pytest.mark.slow
+def test_local_cluster_of_two_workers(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    broken = tmp_path / "broken.usda"
+    broken.write_text(BROKEN_AT_2)
+    local, farm = tmp_path / "local", tmp_path / "farm"
+    local.mkdir()
+    farm.mkdir()
+    assert _run(["render", ANIM, "-o", local / "{stem}.####.exr", "--frames", "1:3", *SMALL], capsys)[0] == 0
+    (farm / "anim.0001.exr").write_bytes((local / "anim.0001.exr").read_bytes())   # done by an earlier run
+    code, text = _run(["render", ANIM, broken, "-o", farm / "{stem}.####.exr", "--frames", "1:3", *SMALL,
+                       "--dask", "local:2", "--skip-existing", "--progress", "alfred",
+                       "--stats", tmp_path / "s.json"], capsys)
+    assert code == EXIT_FAILED, text
+    assert "dask: local:2 (2 workers)" in text
+    assert sorted(p.name for p in farm.iterdir()) == ["anim.0001.exr", "anim.0002.exr", "anim.0003.exr",
+                                                      "broken.0001.exr", "broken.0003.exr"]
+    for f in (2, 3):
+        np.testing.assert_array_equal(read_image(farm / f"anim.{f:04d}.exr"), read_image(local / f"anim.{f:04d}.exr"))
+    errors = [l for l in text.splitlines() if l.startswith("error:")]
+    assert len(errors) == 1 and "frame 2" in errors[0] and "/Camera" in errors[0] and "broken.usda" in errors[0]
+    assert "frame 1 anim.usda: skipped" in text
+    alf = [int(p) for p in re.findall(r"^ALF_PROGRESS (\d+)%$", text, re.M)]
+    assert alf[0] == 0 and alf[-1] == 100 and alf == sorted(alf) and len(alf) == 7
+    stats = json.loads((tmp_path / "s.json").read_text())
+    assert [(Path(f["scene"]).name, f["frame"], f["status"]) for f in stats["frames"]] == [
+        ("anim.usda", 1, "skipped"), ("anim.usda", 2, "done"), ("anim.usda", 3, "done"),
+        ("broken.usda", 1, "done"), ("broken.usda", 2, "failed"), ("broken.usda", 3, "done")]
+    assert stats["exit_code"] == EXIT_FAILED
+
+
+@pytest.mark.parametrize("address,message", [("nonsense", "expected local, local:N"),
+                                             ("local:0", "at least one worker")])
+def test_bad_dask_address(tmp_path, capsys, address, message):
+    code, text = _run(["render", ANIM, "-o", tmp_path / "a.exr", "--dask", address, *SMALL], capsys)
+    assert code == EXIT_USAGE and message in text
+    assert not list(tmp_path.iterdir())
