@@ -57,10 +57,3 @@ def husk_frames(start: float, count: int, increment: float = 1.0) -> list[float]
         raise FrameSpecError(f"--frame-inc must be a finite non-zero number, got {increment:g}")
     return [start + k * increment for k in range(count)]
 
-
-def decimals_needed(frame: float, limit: int = 6) -> int:
-    """Decimal places that write `frame` exactly (up to `limit`): 1 -> 0, 1.5 -> 1, 1.25 -> 2."""
-    for places in range(limit + 1):
-        if abs(round(frame, places) - frame) <= 1e-9 * max(1.0, abs(frame)):
-            return places
-    return limit

@@ -15,7 +15,6 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from usd_io.framespec import decimals_needed
 from whitted.errors import UsageError
 
 _FRAME_TOKEN = re.compile(r"(#+)(?:\.(#+))?|\$F(\d*)(?![A-Za-z0-9_])")
@@ -66,3 +65,11 @@ def format_frame(frame: float | None) -> str:
     if frame is None:
         return "default"
     return f"{frame:.{decimals_needed(frame)}f}"
+
+
+def decimals_needed(frame: float, limit: int = 6) -> int:
+    """Decimal places that write `frame` exactly (up to `limit`): 1 -> 0, 1.5 -> 1, 1.25 -> 2."""
+    for places in range(limit + 1):
+        if abs(round(frame, places) - frame) <= 1e-9 * max(1.0, abs(frame)):
+            return places
+    return limit
