@@ -210,7 +210,7 @@ def _runner(kernel_mod, packed, scene, depth):
     def run():
         counters[:] = 0
         t0 = time.perf_counter()
-        kernel_mod.render_rows(packed, media, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image,
+        kernel_mod.render_rows(packed, media, None, s.width, s.height, s.samples_per_axis, depth, 0, s.height, image,
                                counters)
         seconds = time.perf_counter() - t0
         c = counters.sum(axis=0)

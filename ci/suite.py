@@ -41,8 +41,9 @@ def load_case_scene(case: SceneCase, **overrides):
     """Convert the case's stage with its settings; overrides may also give camera and frame."""
     from usd_io import load_scene
     s = {**case.settings, **overrides}
+    extra = {"spectral_samples": s["spectral_samples"]} if "spectral_samples" in s else {}
     return load_scene(case.path, width=s["width"], height=s["height"], spp=s["spp"], max_depth=s["max_depth"],
-                      camera=s.get("camera"), frame=s.get("frame"))
+                      camera=s.get("camera"), frame=s.get("frame"), **extra)
 
 
 def render_both(case: SceneCase, *, pov_threads=None, pov_cache=None, mutate=None, **overrides) -> Renders:

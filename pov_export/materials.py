@@ -13,6 +13,8 @@ A single layer with P = rho, t = 1 - opacity, diffuse 1 is the contract; emissio
 is written as e/rho per channel, because POV-Ray multiplies it by the pigment.
 Where a channel has rho = 0 but e > 0 that division is impossible, and the
 material becomes two layers (`_layered_texture`), which the contract allows.
+A dispersive transparent material's interior adds ``dispersion D dispersion_samples N``
+(docs/shading.md, "Dispersion").
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
+from tracer.dispersion import DISPERSION_EPSILON
 from tracer.material_terms import MaterialTerms, material_terms
 from tracer.scene import Scene
 
@@ -50,10 +53,20 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
         interior = names.identifier("I", source) if terms.transparent[i] else None
         lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i)};"]
         if interior:
-            lines.append(f"#declare {interior} = interior {{ ior {num(terms.ior[i])} }};")
+            lines.append(f"#declare {interior} = interior {{ {_interior(scene, terms, i)} }};")
         blocks.append("\n".join(lines))
         refs.append(MaterialRef(tex, interior, float(terms.ior[i])))
     return "\n\n".join(blocks), refs
+
+
+def _interior(scene: Scene, terms: MaterialTerms, i: int) -> str:
+    """``ior I`` and, for a dispersive material, ``dispersion D dispersion_samples N`` (N: the
+    scene's spectral samples, so both renderers split white light into the same bands)."""
+    text = f"ior {num(terms.ior[i])}"
+    d = float(scene.materials.dispersion[i])
+    if abs(d - 1.0) >= DISPERSION_EPSILON:
+        text += f" dispersion {num(d)} dispersion_samples {int(scene.settings.spectral_samples)}"
+    return text
 
 
 def needs_layers(terms: MaterialTerms, i: int) -> bool:

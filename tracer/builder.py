@@ -75,11 +75,13 @@ class SceneBuilder:
     # -- materials --------------------------------------------------------
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
                  use_specular_workflow=False, metallic=0.0, roughness=0.5, opacity=1.0,
-                 ior=1.5, emissive=(0.0, 0.0, 0.0)) -> int:
-        """Add a material (UsdPreviewSurface inputs, its defaults) and return its index."""
+                 ior=1.5, emissive=(0.0, 0.0, 0.0), dispersion=1.0) -> int:
+        """Add a material (UsdPreviewSurface inputs, its defaults; dispersion: POV-Ray's violet/red ior
+        ratio, 1 = none) and return its index."""
         self._materials.append(dict(diffuse=diffuse, specular=specular,
                                     use_specular_workflow=use_specular_workflow, metallic=metallic,
-                                    roughness=roughness, opacity=opacity, ior=ior, emissive=emissive))
+                                    roughness=roughness, opacity=opacity, ior=ior, emissive=emissive,
+                                    dispersion=dispersion))
         self._material_names.append(name or f"material{len(self._materials) - 1}")
         return len(self._materials) - 1
 
@@ -161,7 +163,8 @@ class SceneBuilder:
             use_specular_workflow=[m["use_specular_workflow"] for m in mats],
             metallic=[m["metallic"] for m in mats], roughness=[m["roughness"] for m in mats],
             opacity=[m["opacity"] for m in mats], ior=[m["ior"] for m in mats],
-            emissive=[m["emissive"] for m in mats], names=self._material_names)
+            emissive=[m["emissive"] for m in mats], names=self._material_names,
+            dispersion=[m["dispersion"] for m in mats])
         if self._shapes:
             k, p, x, inv, mat, names = zip(*self._shapes)
             shapes = S.Shapes(np.array(k), np.array(p), np.array(x), np.array(inv), np.array(mat), names)

@@ -21,6 +21,7 @@ class Effects:
     refraction: bool
     depth: int                 # the max depth the kernel runs with (<= settings.max_depth)
     reasons: tuple = ()        # (effect, "on"/"off", why) for the command line
+    dispersion: bool = False   # white light splits into bands at dispersive glass (tracer.dispersion)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -40,6 +41,9 @@ def analyse(scene: Scene) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    from tracer.dispersion import dispersive_materials
+    dispersive = bool(np.any(dispersive_materials(scene) & used))
+    dispersion = dispersive and depth > 0
     reasons = (
         ("shadows", shadows, "every light casts shadow rays" if shadows else
          ("no lights" if len(scene.lights) == 0 else "no geometry")),
@@ -49,9 +53,12 @@ def analyse(scene: Scene) -> Effects:
         ("refraction", transparent, "materials with opacity < 1" if transparent else "every material is opaque"),
         ("depth", depth > 0, f"max depth {depth}" if depth > 0 else
          "depth 0: no surface spawns secondary rays" if scene.settings.max_depth > 0 else "--max-depth 0"),
+        ("dispersion", dispersion,
+         f"glass with dispersion != 1: {scene.settings.spectral_samples} spectral samples" if dispersion else
+         "--max-depth 0" if dispersive else "no transparent material with dispersion != 1"),
     )
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent,
-                   depth=depth, reasons=reasons)
+                   depth=depth, reasons=reasons, dispersion=dispersion)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -12,6 +12,16 @@ unlisted one (coincident surfaces, one of them skipped by a spawn offset) does
 not change the medium, so the stack stays balanced (reference/numerics.md §4.3).
 Meshes, which may be open or wound either way, keep POV-Ray's membership rule.
 
+Dispersion (`spectral`, `tracer.dispersion`; None = off, pruned at compile time): a ray carries
+white light (wavelength -1) until it crosses a transparent interface whose two sides have
+different dispersions D (POV-Ray's rule); there it splits into N children, one per band k, with
+weight w * c_k * T_k and band k's index on both sides (n_k = I D^x_k); the split's reflected ray
+stays white, with weight w * sum_k c_k g F_k per channel. From then on a ray keeps its band: every
+later interface uses that band's indices, for the direction and for Fresnel. Invariants: only a
+white ray splits, so a root-to-leaf path splits at most once and the ray stack needs at most N more
+entries (`new_ray_stack`); each IOR-stack entry holds its medium's (I, D); with every D = 1 no ray
+splits and the image equals the non-dispersive kernel's exactly.
+
 Invariants checked on every sample and counted (reference/numerics.md §7):
 a sample that is NaN or infinite is dropped; a scattering event whose children
 carry more weight than the ray that caused it is an energy gain; a ray with a
@@ -24,6 +34,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from tracer.dispersion import DISPERSION_EPSILON
 from tracer.pack import MAX_MEDIA, MESH_OBJECT
 from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
                           schlick)
@@ -41,7 +52,8 @@ ENERGY_SLACK = 1e-12
 # ray-log columns (`trace_ray`): one row per ray popped from the stack
 L_O, L_D, L_W, L_DEPTH, L_NMED, L_OBJ, L_T, L_G, L_PARENT, L_KIND, L_LOCAL, L_ETA, L_FRESNEL, L_MEDIA = (
     0, 3, 6, 9, 10, 11, 12, 13, 16, 17, 18, 21, 22, 23)
-LOG_FIELDS = L_MEDIA + MAX_MEDIA
+L_WAVE = L_MEDIA + MAX_MEDIA     # the ray's band (-1: white light)
+LOG_FIELDS = L_WAVE + 1
 #: How a logged ray was made.
 KIND_CAMERA, KIND_REFLECT, KIND_TRANSMIT, KIND_TIR = 0, 1, 2, 3
 
@@ -49,9 +61,10 @@ KIND_CAMERA, KIND_REFLECT, KIND_TRANSMIT, KIND_TIR = 0, 1, 2, 3
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, tag, counters):
     """Push a ray on the stack `st` = (origins, directions, weights, depths, media, media iors,
-    media counts, tags, IOR scratch, traversal scratch). Rays with a zero or non-finite
-    direction are counted and dropped (they cannot be traced)."""
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, _, _ = st
+    media counts, tags, IOR scratch, traversal scratch, bands, media dispersions). Rays with a zero or
+    non-finite direction are counted and dropped (they cannot be traced). The band and the media's
+    dispersions are written by `_tag` (dispersion only)."""
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, _, _, _, _ = st
     if not (math.isfinite(dx) and math.isfinite(dy) and math.isfinite(dz)) or (dx == 0.0 and dy == 0.0
                                                                                   and dz == 0.0):
         counters[C_BAD_RAY] += 1
@@ -68,31 +81,49 @@ def _push(st, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, media, mior, nmed, 
     return sp + 1
 
 
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _tag(st, sp_before, sp_after, wave, mdisp):
+    """Give the ray just pushed (if `_push` did not drop it) its band and its media's dispersions."""
+    if sp_after > sp_before:
+        st[10][sp_after - 1] = wave
+        st[11][sp_after - 1, :] = mdisp
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log):
+def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, spectral, cm, ms, log):
     """Radiance along one camera ray (the whole Whitted tree). Returns (r, g, b).
 
     cm, ms: the transparent objects containing the ray's origin are set ms of cm
     (`tracer.pack.CameraMedia`, outermost first). Indices, not views: a view of a shared array
     costs two atomic reference-count updates, which two threads contend for (10 % of the demo).
+    spectral: None (no dispersion: Numba prunes every spectral branch) or a
+    `tracer.dispersion.Spectral` (module docstring: the split and its invariants).
     log: None in the render loop (Numba prunes every logging branch at compile time), or
     (K, LOG_FIELDS) rows to record the first K rays popped (`trace_ray`, a separate specialisation).
     """
-    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack = st
+    st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, stack, st_wave, st_mdisp = st
     rr = 0.0
     rg = 0.0
     rb = 0.0
-    # scratch rows: the popped ray's media (0, 1) and the refracted ray's (2, 3)
+    # scratch rows: the popped ray's media (0, 1) and the refracted ray's (2, 3); their dispersions (4, 5)
     media = scratch[0]
     mior = scratch[1]
     new_media = scratch[2]
     new_mior = scratch[3]
+    mdisp = scratch[4]
+    new_mdisp = scratch[5]
     for k in range(MAX_MEDIA):
         media[k] = cm.media[ms, k]
         mior[k] = cm.mior[ms, k]
     nmed0 = cm.nmedia[ms]
+    wave = -1
+    if spectral is not None:
+        for k in range(MAX_MEDIA):
+            mdisp[k] = spectral.obj_disp[int(media[k])] if k < nmed0 else 1.0
     n_log = 0
     sp = _push(st, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, media, mior, nmed0, -4 + KIND_CAMERA, counters)
+    if spectral is not None:
+        _tag(st, 0, sp, -1, mdisp)
     if sp > 0:
         counters[C_SECONDARY] -= 1   # the camera ray is counted apart
     while sp > 0:
@@ -105,6 +136,9 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         tag = st_tag[sp]
         media[:] = st_media[sp]
         mior[:] = st_mior[sp]
+        if spectral is not None:
+            wave = st_wave[sp]
+            mdisp[:] = st_mdisp[sp]
         t, obj, part, b1, b2 = closest_hit(P, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
         row = -1
         if log is not None and n_log < log.shape[0]:
@@ -118,6 +152,7 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
             lg_[L_DEPTH], lg_[L_NMED], lg_[L_OBJ], lg_[L_T] = depth, nmed, obj, t
             lg_[L_PARENT] = tag // 4
             lg_[L_KIND] = tag % 4
+            lg_[L_WAVE] = wave
             for k in range(nmed):
                 lg_[L_MEDIA + k] = media[k]
         if obj < 0:
@@ -154,8 +189,11 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
                 if not (fr <= 1.0 + ENERGY_SLACK and fg <= 1.0 + ENERGY_SLACK and fb <= 1.0 + ENERGY_SLACK):
                     counters[C_ENERGY_GAIN] += 1
                 if fr > 0.0 or fg > 0.0 or fb > 0.0:
+                    sp0 = sp
                     sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * fr, wg * fg, wb * fb, depth + 1,
                                media, mior, nmed, ptag + KIND_REFLECT, counters)
+                    if spectral is not None:
+                        _tag(st, sp0, sp, wave, mdisp)
             continue
         # transparent: the relative index from the IOR stack (POV-Ray's containment rules)
         ior = P.m_ior[mat]
@@ -166,6 +204,10 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         new_media[:] = media
         new_mior[:] = mior
         new_n = nmed
+        d_i = 1.0     # the dispersions D of the two sides (1: none, or dispersion off)
+        d_t = 1.0
+        if spectral is not None:
+            new_mdisp[:] = mdisp
         if P.obj_kind[obj] != MESH_OBJECT and entering == (pos >= 0):
             # an analytic (closed, outward-normal) shape crossed against the stack: entered while
             # listed, or left while not listed (a coincident surface skipped by a spawn offset, the
@@ -175,9 +217,14 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
         elif pos < 0:                     # entering obj (from outside, or from an enclosing object)
             n_i = 1.0 if nmed == 0 else mior[nmed - 1]
             n_t = ior
+            if spectral is not None:
+                d_i = 1.0 if nmed == 0 else mdisp[nmed - 1]
+                d_t = spectral.m_disp[mat]
             if nmed < MAX_MEDIA:
                 new_media[nmed] = obj
                 new_mior[nmed] = ior
+                if spectral is not None:
+                    new_mdisp[nmed] = d_t
                 new_n = nmed + 1
             else:
                 counters[C_MEDIA_OVERFLOW] += 1
@@ -185,13 +232,30 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
             new_n = nmed - 1
             n_i = mior[pos]
             n_t = 1.0 if new_n == 0 else mior[new_n - 1]
+            if spectral is not None:
+                d_i = mdisp[pos]
+                d_t = 1.0 if new_n == 0 else mdisp[new_n - 1]
         else:                             # leaving an object that is not the innermost
             for k in range(pos, nmed - 1):
                 new_media[k] = media[k + 1]
                 new_mior[k] = mior[k + 1]
+                if spectral is not None:
+                    new_mdisp[k] = mdisp[k + 1]
             new_n = nmed - 1
             n_i = 1.0
             n_t = 1.0
+        if spectral is not None:
+            if wave >= 0:
+                # a ray of band k: both sides' indices in that band, n_k = I D^x_k
+                x = spectral.expo[wave]
+                n_i = n_i * d_i ** x
+                n_t = n_t * d_t ** x
+            elif abs(d_i / d_t - 1.0) >= DISPERSION_EPSILON:
+                sp = _split(P, st, sp, spectral, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, ex, ey, ez,
+                            qx, qy, qz, err, cos_i, n_i, n_t, d_i, d_t, gloss, P.m_opacity[mat], wr, wg, wb,
+                            depth + 1, media, mior, mdisp, nmed, new_media, new_mior, new_mdisp, new_n, ptag,
+                            counters)
+                continue
         eta = n_t / n_i
         fres, cos_t = fresnel_dielectric(cos_i, eta)
         if log is not None and row >= 0:
@@ -199,16 +263,22 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
             log[row, L_FRESNEL] = fres
         if fres >= 1.0:
             # total internal reflection: the whole weight follows the mirror ray, unfiltered (POV-Ray)
+            sp0 = sp
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr, wg, wb, depth + 1, media, mior, nmed,
                        ptag + KIND_TIR, counters)
+            if spectral is not None:
+                _tag(st, sp0, sp, wave, mdisp)
             continue
         refl = gloss * fres
         tw = (1.0 - P.m_opacity[mat]) * (1.0 - refl)
         if not (refl >= 0.0 and tw >= 0.0 and refl + tw <= 1.0 + ENERGY_SLACK):
             counters[C_ENERGY_GAIN] += 1
         if refl > 0.0:
+            sp0 = sp
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * refl, wg * refl, wb * refl, depth + 1,
                        media, mior, nmed, ptag + KIND_REFLECT, counters)
+            if spectral is not None:
+                _tag(st, sp0, sp, wave, mdisp)
         if tw > 0.0:
             if abs(eta - 1.0) < 1e-10:
                 ex, ey, ez = dx, dy, dz
@@ -216,15 +286,86 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, cm, ms, log
                 ex, ey, ez = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
             side = 1.0 if ex * gx + ey * gy + ez * gz >= 0.0 else -1.0
             qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            sp0 = sp
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * tw, wg * tw, wb * tw, depth + 1,
                        new_media, new_mior, new_n, ptag + KIND_TRANSMIT, counters)
+            if spectral is not None:
+                _tag(st, sp0, sp, wave, new_mdisp)
     return rr, rg, rb
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def new_ray_stack(max_depth):
-    """Per-thread ray stack and scratch for `trace_sample` (a Whitted tree of depth max_depth)."""
-    depth_cap = 2 * max_depth + 4
+def _split(P, st, sp, spectral, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, ex, ey, ez, qx, qy, qz,
+           err, cos_i, n_i, n_t, d_i, d_t, gloss, opacity, wr, wg, wb, depth, media, mior, mdisp, nmed,
+           new_media, new_mior, new_mdisp, new_n, ptag, counters):
+    """A white ray meets a dispersive interface: push one child per band k and the white reflection.
+
+    Band k: eta_k = (n_t d_t^x_k) / (n_i d_i^x_k), exact Fresnel F_k. Beyond its critical angle the
+    band's whole weight w c_k follows the mirror ray (unfiltered, as without dispersion), keeping
+    band k; otherwise it is transmitted along its own Snell direction with weight
+    w c_k (1 - opacity)(1 - g F_k). The reflected ray stays white (all bands leave along one
+    direction) with per-channel weight w sum_k c_k g F_k over the bands that are not totally
+    reflected. Since sum_k c_k = 1 per channel, the children never outweigh the parent
+    (checked, C_ENERGY_GAIN). Returns the new stack pointer.
+    """
+    rr = 0.0
+    rg = 0.0
+    rb = 0.0
+    er = 0.0
+    eg = 0.0
+    eb = 0.0
+    for k in range(spectral.weights.shape[0]):
+        x = spectral.expo[k]
+        eta = (n_t * d_t ** x) / (n_i * d_i ** x)
+        fres, cos_t = fresnel_dielectric(cos_i, eta)
+        cr, cg, cb = spectral.weights[k, 0], spectral.weights[k, 1], spectral.weights[k, 2]
+        if fres >= 1.0:
+            er += cr
+            eg += cg
+            eb += cb
+            sp0 = sp
+            sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * cr, wg * cg, wb * cb, depth, media, mior, nmed,
+                       ptag + KIND_TIR, counters)
+            _tag(st, sp0, sp, k, mdisp)
+            continue
+        refl = gloss * fres
+        tw = (1.0 - opacity) * (1.0 - refl)
+        rr += cr * refl
+        rg += cg * refl
+        rb += cb * refl
+        er += cr * (refl + tw)
+        eg += cg * (refl + tw)
+        eb += cb * (refl + tw)
+        if tw > 0.0:
+            if abs(eta - 1.0) < 1e-10:
+                tx, ty, tz = dx, dy, dz
+            else:
+                tx, ty, tz = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
+            side = 1.0 if tx * gx + ty * gy + tz * gz >= 0.0 else -1.0
+            ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            sp0 = sp
+            sp = _push(st, sp, ox, oy, oz, tx, ty, tz, wr * cr * tw, wg * cg * tw, wb * cb * tw, depth,
+                       new_media, new_mior, new_n, ptag + KIND_TRANSMIT, counters)
+            _tag(st, sp0, sp, k, new_mdisp)
+    if not (er <= 1.0 + ENERGY_SLACK and eg <= 1.0 + ENERGY_SLACK and eb <= 1.0 + ENERGY_SLACK):
+        counters[C_ENERGY_GAIN] += 1
+    if rr > 0.0 or rg > 0.0 or rb > 0.0:
+        sp0 = sp
+        sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * rr, wg * rg, wb * rb, depth, media, mior, nmed,
+                   ptag + KIND_REFLECT, counters)
+        _tag(st, sp0, sp, -1, mdisp)
+    return sp
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def new_ray_stack(max_depth, n_split=0):
+    """Per-thread ray stack and scratch for `trace_sample` (a Whitted tree of depth max_depth).
+
+    Depth-first, each ray leaves at most one sibling waiting per level, except at a dispersive
+    split, which leaves up to n_split (the number of bands; 0 without dispersion); a path splits
+    at most once, so max_depth + n_split + 2 entries suffice; this allocates 2 max_depth + 4 + n_split.
+    """
+    depth_cap = 2 * max_depth + 4 + n_split
     st_o = np.empty((depth_cap, 3))
     st_d = np.empty((depth_cap, 3))
     st_w = np.empty((depth_cap, 3))
@@ -233,14 +374,18 @@ def new_ray_stack(max_depth):
     st_mior = np.empty((depth_cap, MAX_MEDIA))
     st_nmedia = np.empty(depth_cap, dtype=np.int64)
     st_tag = np.empty(depth_cap, dtype=np.int64)
-    scratch = np.empty((4, MAX_MEDIA))
-    return (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, new_stack())
+    scratch = np.empty((6, MAX_MEDIA))
+    st_wave = np.empty(depth_cap, dtype=np.int64)      # band of each ray (-1 white), dispersion only
+    st_mdisp = np.ones((depth_cap, MAX_MEDIA))         # dispersion D of each medium, dispersion only
+    return (st_o, st_d, st_w, st_depth, st_media, st_mior, st_nmedia, st_tag, scratch, new_stack(),
+            st_wave, st_mdisp)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, counters):
+def render_rows(P, cm, spectral, width, height, n_sub, max_depth, row0, row1, image, counters):
     """Render rows [row0, row1) into image (H,W,3) float64; counters (H, N_COUNTERS) int64;
-    cm: the camera rays' media (`tracer.pack.CameraMedia`)."""
+    cm: the camera rays' media (`tracer.pack.CameraMedia`); spectral: None or the dispersion data
+    (`tracer.dispersion.kernel_dispersion`)."""
     eye = P.cam_vecs[0]
     right = P.cam_vecs[1]
     up = P.cam_vecs[2]
@@ -252,8 +397,11 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
     # camera media: one set for every ray, or (orthographic film crossing a transparent object)
     # one per sample, indexed through cm.map (H*n, W*n)
     per_sample = cm.map.size > 1
+    n_split = 0
+    if spectral is not None:
+        n_split = spectral.weights.shape[0]
     for y in prange(row0, row1):
-        st = new_ray_stack(max_depth)
+        st = new_ray_stack(max_depth, n_split)
         cnt = counters[y]
         for x in range(width):
             ar = 0.0
@@ -277,7 +425,7 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
                                                 fwd[2] * focal + right[2] * sx + up[2] * sy)
                     ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
                     cnt[C_CAMERA] += 1
-                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, cm, ms, None)
+                    r, g, b = trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, spectral, cm, ms, None)
                     if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                         ar += r
                         ag += g
@@ -289,8 +437,10 @@ def render_rows(P, cm, width, height, n_sub, max_depth, row0, row1, image, count
             image[y, x, 2] = ab * inv_n2
 
 
-def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
+def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, spectral=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
+
+    spectral: the dispersion data (`tracer.dispersion.kernel_dispersion`), None = off.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS), counters (N_COUNTERS,)):
@@ -307,7 +457,7 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096):
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
-    st = new_ray_stack(max_depth)
-    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, cm, 0, log)
+    st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0])
+    rgb = trace_sample(P, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters, spectral, cm, 0, log)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer import kernel
+from tracer.dispersion import kernel_dispersion
 from tracer.effects import Effects, analyse
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
@@ -49,7 +50,8 @@ def compile_kernel(scene: Scene, packed=None) -> float:
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_rows(packed, no_camera_media(), 1, 1, 1, 0, 0, 0, image, counters)   # zero rows: types only
+    spectral = kernel_dispersion(scene, packed)
+    kernel.render_rows(packed, no_camera_media(), spectral, 1, 1, 1, 0, 0, 0, image, counters)   # types only
     return time.perf_counter() - t0
 
 
@@ -67,8 +69,9 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     counters = np.zeros((s.height, kernel.N_COUNTERS), dtype=np.int64)
     r0, r1 = rows if rows is not None else (0, s.height)
     t0 = time.perf_counter()
-    kernel.render_rows(packed, media, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1, image,
-                       counters)
+    spectral = kernel_dispersion(scene, packed)
+    kernel.render_rows(packed, media, spectral, s.width, s.height, s.samples_per_axis, effects.depth, r0, r1,
+                       image, counters)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,

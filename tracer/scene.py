@@ -40,6 +40,9 @@ LIGHT_KIND_NAMES = {POINT_LIGHT: "sphere", DISTANT_LIGHT: "distant"}
 PERSPECTIVE = 0
 ORTHOGRAPHIC = 1
 
+#: Most wavelengths a dispersive split may make (each is one more entry on the kernel's ray stack).
+MAX_SPECTRAL_SAMPLES = 64
+
 
 def _frozen(name: str, value, dtype, shape: tuple, *, finite: bool = True) -> np.ndarray:
     """Return `value` as a read-only C-contiguous array of `dtype`, checked against `shape`.
@@ -128,15 +131,29 @@ class Materials:
     ior: np.ndarray                # (M,)
     emissive: np.ndarray           # (M,3)
     names: tuple = ()
+    #: (M,) POV-Ray's `dispersion`: the ratio of the ior at the violet end of the visible range to the
+    #: ior at the red end (1 = none); a scalar applies to every row. See tracer.dispersion.
+    dispersion: np.ndarray = 1.0
 
     def __post_init__(self):
         m = len(np.asarray(self.metallic))
+        disp = np.asarray(self.dispersion, dtype=np.float64)
+        object.__setattr__(self, "dispersion", np.full(m, float(disp)) if disp.ndim == 0 else disp)
         for key, shape, dt in (("diffuse", (m, 3), np.float64), ("specular", (m, 3), np.float64),
                                ("use_specular_workflow", (m,), np.bool_), ("metallic", (m,), np.float64),
                                ("roughness", (m,), np.float64), ("opacity", (m,), np.float64),
                                ("ior", (m,), np.float64), ("emissive", (m, 3), np.float64)):
             object.__setattr__(self, key, _frozen(f"materials.{key}", getattr(self, key), dt, shape))
         object.__setattr__(self, "names", _names("materials", self.names, m))
+        disp = self.dispersion
+        if disp.shape != (m,):
+            raise SceneError(f"materials.dispersion: expected shape ({m},), got {disp.shape}")
+        bad = ~(np.isfinite(disp) & (disp > 0))
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise SceneError(f"material {self.names[i]}: dispersion must be a finite number > 0 "
+                             f"(1 = none), got {float(disp[i])}")
+        object.__setattr__(self, "dispersion", _frozen("materials.dispersion", disp, np.float64, (m,)))
         if m == 0:
             raise SceneError("materials: the table is empty (a scene needs at least a default material)")
         if np.any(self.ior <= 0):
@@ -301,6 +318,8 @@ class Settings:
     spp is a perfect square n*n: stratified n x n sub-pixel centres, box filter.
     max_depth: bounces after the camera hit (POV-Ray max_trace_level = max_depth + 1);
     a path cut off by it contributes black.
+    spectral_samples: wavelengths a white ray splits into at a dispersive surface (POV-Ray's
+    dispersion_samples; tracer.dispersion), 2 ... MAX_SPECTRAL_SAMPLES.
     """
 
     width: int = 320
@@ -308,9 +327,10 @@ class Settings:
     spp: int = 1
     max_depth: int = 5
     seed: int = 0
+    spectral_samples: int = 8
 
     def __post_init__(self):
-        for key in ("width", "height", "spp", "max_depth", "seed"):
+        for key in ("width", "height", "spp", "max_depth", "seed", "spectral_samples"):
             object.__setattr__(self, key, int(getattr(self, key)))
         if self.width < 1 or self.height < 1:
             raise SceneError(f"settings: resolution must be positive, got {self.width}x{self.height}")
@@ -319,6 +339,9 @@ class Settings:
             raise SceneError(f"settings: spp must be a perfect square (1, 4, 9, 16, ...), got {self.spp}")
         if self.max_depth < 0:
             raise SceneError("settings: max_depth must be >= 0")
+        if not 2 <= self.spectral_samples <= MAX_SPECTRAL_SAMPLES:
+            raise SceneError(f"settings: spectral_samples must be in [2, {MAX_SPECTRAL_SAMPLES}], "
+                             f"got {self.spectral_samples}")
 
     @property
     def samples_per_axis(self) -> int:

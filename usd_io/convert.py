@@ -39,14 +39,17 @@ class Conversion:
 
 
 def load_scene(path, *, frame: float | None = None, camera: str | None = None, width: int = 320,
-               height: int = 240, spp: int = 1, max_depth: int = 5) -> Conversion:
+               height: int = 240, spp: int = 1, max_depth: int = 5,
+               spectral_samples: int = S.Settings.spectral_samples) -> Conversion:
     """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
 
     frame: the time code to read (None: the stage's startTimeCode if it authors
     a time range, else Default). camera: the path of the Camera prim to render
-    through (None: see `usd_io.camera`).
+    through (None: see `usd_io.camera`). spectral_samples: the wavelengths white light splits
+    into at dispersive glass (`tracer.scene.Settings`).
     """
-    settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth)
+    settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth,
+                          spectral_samples=spectral_samples)
     report = Report()
     stage = open_stage(path, report)
     try:

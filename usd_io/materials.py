@@ -14,6 +14,12 @@ shader (textures are not supported yet: warned). A prim without a material uses
 its (possibly inherited) primvars:displayColor / displayOpacity, else the
 UsdPreviewSurface fallbacks (0.18 grey). Inputs the shading contract does not
 honour are warned when a material authors a value other than the fallback.
+
+Dispersion (UsdPreviewSurface has none): the custom attribute `float whitted:dispersion`
+on the Material prim, else on its UsdPreviewSurface shader prim, POV-Ray's meaning (the
+ratio of the ior at the violet end of the visible range to the ior at the red end;
+1 = none, the fallback). It must be a finite number > 0 (else an error naming the prim);
+on an opaque material (opacity 1) it has no effect (warned).
 """
 
 from __future__ import annotations
@@ -34,6 +40,8 @@ INPUTS = {"diffuseColor": "diffuse", "specularColor": "specular", "useSpecularWo
 UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion",
                       "opacityThreshold", "opacityMode")
 DEFAULT_NAME = "<default>"
+#: The custom attribute that carries a material's dispersion (docs/usd_mapping.md).
+DISPERSION_ATTR = "whitted:dispersion"
 
 
 @cache
@@ -96,7 +104,29 @@ class MaterialTable:
             if driven or (value is not None and value != preview_fallback(name)):
                 self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
                                   noun="material")
-        return self._row(key, path, _preview_values(lambda name: self._input(shader, name, path)))
+        values = _preview_values(lambda name: self._input(shader, name, path))
+        values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
+        return self._row(key, path, values)
+
+    def _dispersion(self, material: Usd.Prim, shader: Usd.Prim, opacity: float) -> float:
+        """`whitted:dispersion` of the Material prim, else of its surface shader, else 1 (none)."""
+        for prim in (material, shader):
+            attr = prim.GetAttribute(DISPERSION_ATTR)
+            if not (attr and attr.HasAuthoredValue()):
+                continue
+            value = attr.Get(self._time)
+            try:
+                d = float(value)
+            except (TypeError, ValueError):
+                raise UsdLoadError.at(prim, f"{DISPERSION_ATTR} must be a number, got {value!r}") from None
+            if not (np.isfinite(d) and d > 0.0):
+                raise UsdLoadError.at(prim, f"{DISPERSION_ATTR} must be a finite number > 0 "
+                                            f"(1 = no dispersion), got {d}")
+            if d != 1.0 and not opacity < 1.0:
+                self._report.note(f"{DISPERSION_ATTR} on an opaque material (opacity 1) has no effect",
+                                  str(material.GetPath()), noun="material")
+            return d
+        return 1.0
 
     def _resolve(self, shader: UsdShade.Shader, name: str):
         """(value at the conversion's time or None if unauthored, whether another shader drives the input).

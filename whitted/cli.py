@@ -71,6 +71,14 @@ def _spp(text):
     return n
 
 
+def _spectral_samples(text: str) -> int:
+    from tracer.scene import MAX_SPECTRAL_SAMPLES
+    n = _positive(int)(text)
+    if not 2 <= n <= MAX_SPECTRAL_SAMPLES:
+        raise argparse.ArgumentTypeError(f"spectral samples must be in [2, {MAX_SPECTRAL_SAMPLES}], got {n}")
+    return n
+
+
 def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("scene", help="the USD stage to read (.usd, .usda, .usdc, .usdz)")
     p.add_argument("-o", "--output", required=True, action="append",
@@ -82,6 +90,9 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-depth", type=_non_negative_int, default=5,
                    help="bounces after the camera hit; 0 turns reflection and refraction off. "
                         "POV-Ray gets max_trace_level = N + 1 (default 5)")
+    p.add_argument("--spectral-samples", type=_spectral_samples, default=8, metavar="N",
+                   help="wavelengths white light splits into at glass with whitted:dispersion != 1 "
+                        "(2 to 64); POV-Ray gets dispersion_samples N (default 8)")
     p.add_argument("--camera", metavar="PATH", help="prim path of the camera (default: the stage's only camera, "
                                                     "else a camera framing the scene, with a warning)")
     p.add_argument("--frame", type=float, help="time code to render (default: the stage's start time code, "
@@ -118,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), help="resolution (default 320 240)")
     c.add_argument("--spp", type=_spp, help="samples per pixel (default 16)")
     c.add_argument("--max-depth", type=_non_negative_int, help="bounces after the camera hit (default 5)")
+    c.add_argument("--spectral-samples", type=_spectral_samples, metavar="N",
+                   help="wavelengths at dispersive glass (default 8)")
     c.add_argument("--camera", metavar="PATH", help="camera prim path")
     c.add_argument("--frame", type=float, help="time code")
     c.add_argument("--manifest", help="manifest to take the scene's gates from (default: the one beside it)")
@@ -182,7 +195,8 @@ def _load(args, report: Reporter):
     from usd_io import load_scene
     t0 = time.perf_counter()
     conv = load_scene(args.scene, frame=args.frame, camera=args.camera, width=args.res[0],
-                      height=args.res[1], spp=args.spp, max_depth=args.max_depth)
+                      height=args.res[1], spp=args.spp, max_depth=args.max_depth,
+                      spectral_samples=args.spectral_samples)
     seconds = time.perf_counter() - t0
     for w in conv.warnings:
         report.warn(w)
@@ -295,6 +309,7 @@ def cmd_compare(args, report: Reporter) -> int:
         case = SceneCase(name=scene.stem, path=scene, description="", effects=(),
                          settings=dict(DEFAULT_SETTINGS), gates={t: dict(g) for t, g in DEFAULT_GATES.items()})
     overrides = {k: v for k, v in (("spp", args.spp), ("max_depth", args.max_depth),
+                                   ("spectral_samples", args.spectral_samples),
                                    ("camera", args.camera), ("frame", args.frame)) if v is not None}
     if args.res:
         overrides.update(width=args.res[0], height=args.res[1])

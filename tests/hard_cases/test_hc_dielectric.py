@@ -436,7 +436,7 @@ def test_camera_inside_glass_agrees_with_povray():
     agree = float(np.max(np.abs(ours - pov)))
     # the same kernel with empty camera media (as before): the ball is entered, not left
     before = np.zeros_like(ours)
-    kernel.render_rows(pack(scene), no_camera_media(), 64, 48, 1, 4, 0, 48, before,
+    kernel.render_rows(pack(scene), no_camera_media(), None, 64, 48, 1, 4, 0, 48, before,
                        np.zeros((48, kernel.N_COUNTERS), dtype=np.int64))
     differ = float(np.mean(np.abs(before - pov).max(axis=-1) > 0.1))
     report("camera inside glass vs POV-Ray", max_abs_difference=agree, without_media_differ=differ)
