@@ -18,6 +18,9 @@ A material with an image texture (`pov_export.textures`) gets a second declarati
 meshes with texture coordinates: P is the uv-mapped image (transmit all 1 - opacity) with
 ``diffuse`` = the factor that turns texels into rho (1 - metallic, or 1); any emission goes on
 a layer of its own (P varies, so e/P is no constant).
+
+A dispersive transparent material's interior adds ``dispersion D dispersion_samples N``
+(docs/shading.md, "Dispersion").
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
 from pov_export.textures import ExportedTexture, exported_textures
+from tracer.dispersion import DISPERSION_EPSILON
 from tracer.material_terms import MaterialTerms, material_terms
 from tracer.scene import Scene
 
@@ -70,10 +74,20 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
             uv_tex = names.identifier("TU", source)
             lines.append(f"#declare {uv_tex} = {_image_texture(terms, i, image, float(factor[i]), ambient)};")
         if interior:
-            lines.append(f"#declare {interior} = interior {{ ior {num(terms.ior[i])} }};")
+            lines.append(f"#declare {interior} = interior {{ {_interior(scene, terms, i)} }};")
         blocks.append("\n".join(lines))
         refs.append(MaterialRef(tex, interior, float(terms.ior[i]), uv_tex))
     return "\n\n".join(blocks), refs
+
+
+def _interior(scene: Scene, terms: MaterialTerms, i: int) -> str:
+    """``ior I`` and, for a dispersive material, ``dispersion D dispersion_samples N`` (N: the
+    scene's spectral samples, so both renderers split white light into the same bands)."""
+    text = f"ior {num(terms.ior[i])}"
+    d = float(scene.materials.dispersion[i])
+    if abs(d - 1.0) >= DISPERSION_EPSILON:
+        text += f" dispersion {num(d)} dispersion_samples {int(scene.settings.spectral_samples)}"
+    return text
 
 
 def needs_layers(terms: MaterialTerms, i: int) -> bool:

@@ -77,15 +77,17 @@ class SceneBuilder:
     # -- materials --------------------------------------------------------
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
                  use_specular_workflow=False, metallic=0.0, roughness=0.5, opacity=1.0,
-                 ior=1.5, emissive=(0.0, 0.0, 0.0), diffuse_texture=-1) -> int:
+                 ior=1.5, emissive=(0.0, 0.0, 0.0), diffuse_texture=-1,
+                 dispersion=1.0) -> int:
         """Add a material (UsdPreviewSurface inputs, its defaults) and return its index.
 
         diffuse_texture: a row of `texture()` driving diffuseColor (-1 none); `diffuse` is then
-        the colour used where the texture cannot apply (no texture coordinates)."""
+        the colour used where the texture cannot apply (no texture coordinates); dispersion:
+        POV-Ray's violet/red ior ratio, 1 = none."""
         self._materials.append(dict(diffuse=diffuse, specular=specular,
                                     use_specular_workflow=use_specular_workflow, metallic=metallic,
                                     roughness=roughness, opacity=opacity, ior=ior, emissive=emissive,
-                                    diffuse_texture=int(diffuse_texture)))
+                                    diffuse_texture=int(diffuse_texture), dispersion=dispersion))
         self._material_names.append(name or f"material{len(self._materials) - 1}")
         return len(self._materials) - 1
 
@@ -213,7 +215,8 @@ class SceneBuilder:
             metallic=[m["metallic"] for m in mats], roughness=[m["roughness"] for m in mats],
             opacity=[m["opacity"] for m in mats], ior=[m["ior"] for m in mats],
             emissive=[m["emissive"] for m in mats], names=self._material_names,
-            diffuse_texture=[m["diffuse_texture"] for m in mats])
+            diffuse_texture=[m["diffuse_texture"] for m in mats],
+            dispersion=[m["dispersion"] for m in mats])
         t = self._textures
         textures = S.Textures(
             pixels=tuple(x["pixels"] for x in t), wrap_s=[x["wrap_s"] for x in t],

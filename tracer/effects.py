@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tracer.dispersion import kernel_dispersion
 from tracer.depth_of_field import dof_requested, kernel_depth_of_field, pupil_diameter
 from tracer.environment import kernel_environment
 from tracer.fog import kernel_fog
@@ -24,7 +25,7 @@ from tracer.textures import kernel_textures, used_textures
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
 KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field",
-               "soft_shadows")
+               "soft_shadows", "dispersion")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class Effects:
     textures: bool = False     # image textures on meshes with texture coordinates
     depth_of_field: bool = False   # thin-lens camera (tracer.depth_of_field)
     soft_shadows: bool = False  # area lights sampled N x N (tracer.soft_shadows)
+    dispersion: bool = False   # white light splits into bands at dispersive glass (tracer.dispersion)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -69,6 +71,9 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
     has_geometry = len(scene.shapes) + len(scene.meshes) > 0
     shadows = len(scene.lights) > 0 and has_geometry
     depth = scene.settings.max_depth if (transparent or mirror) else 0
+    from tracer.dispersion import dispersive_materials
+    dispersive = bool(np.any(dispersive_materials(scene) & used))
+    dispersion = dispersive and depth > 0
     soft = shadows and has_area_lights(scene)
     n = scene.settings.light_samples
     cam = scene.camera
@@ -99,16 +104,20 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
         ("textures", n_tex > 0, f"{n_tex} image texture(s) on meshes with texture coordinates" if n_tex else
          "no image texture on a mesh with texture coordinates"),
         ("depth_of_field", dof, dof_why),
+        ("dispersion", dispersion,
+         f"glass with dispersion != 1: {scene.settings.spectral_samples} spectral samples" if dispersion else
+         "--max-depth 0" if dispersive else "no transparent material with dispersion != 1"),
     ]
     if force_all:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
         return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True, textures=True,
-                       depth_of_field=True, soft_shadows=True,
+                       depth_of_field=True, soft_shadows=True, dispersion=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
                    environment=environment, textures=n_tex > 0,
-                   depth_of_field=dof, soft_shadows=soft, depth=depth, reasons=tuple(reasons))
+                   depth_of_field=dof, soft_shadows=soft, dispersion=dispersion,
+                   depth=depth, reasons=tuple(reasons))
 
 
 def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: list | None = None) -> tuple:
@@ -122,7 +131,8 @@ def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: 
             kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None,
             kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None,
             kernel_soft_shadows(scene, packed, force=effects.forced, warnings=warnings) if effects.soft_shadows
-            else None)
+            else None,
+            kernel_dispersion(scene, packed, force=effects.forced) if effects.dispersion else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -12,7 +12,6 @@ from tracer.depth_of_field import dof_warning
 from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.scene import Scene
-from tracer.soft_shadows import kernel_soft_shadows
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,9 @@ WRAP_CLAMP = 2
 WRAP_BLACK = 3
 WRAP_NAMES = {WRAP_REPEAT: "repeat", WRAP_MIRROR: "mirror", WRAP_CLAMP: "clamp", WRAP_BLACK: "black"}
 
+#: Most wavelengths a dispersive split may make (each is one more entry on the kernel's ray stack).
+MAX_SPECTRAL_SAMPLES = 64
+
 
 def _frozen(name: str, value, dtype, shape: tuple, *, finite: bool = True) -> np.ndarray:
     """Return `value` as a read-only C-contiguous array of `dtype`, checked against `shape`.
@@ -141,16 +144,31 @@ class Materials:
     #: Where a texture cannot apply (a surface without texture coordinates) `diffuse` is used.
     diffuse_texture: np.ndarray | None = None
 
+    #: (M,) POV-Ray's `dispersion`: the ratio of the ior at the violet end of the visible range to the
+    #: ior at the red end (1 = none); a scalar applies to every row. See tracer.dispersion.
+    dispersion: np.ndarray = 1.0
+
     def __post_init__(self):
         m = len(np.asarray(self.metallic))
         dt = np.full(m, -1) if self.diffuse_texture is None else self.diffuse_texture
         object.__setattr__(self, "diffuse_texture", _frozen("materials.diffuse_texture", dt, np.int32, (m,)))
+        disp = np.asarray(self.dispersion, dtype=np.float64)
+        object.__setattr__(self, "dispersion", np.full(m, float(disp)) if disp.ndim == 0 else disp)
         for key, shape, dt in (("diffuse", (m, 3), np.float64), ("specular", (m, 3), np.float64),
                                ("use_specular_workflow", (m,), np.bool_), ("metallic", (m,), np.float64),
                                ("roughness", (m,), np.float64), ("opacity", (m,), np.float64),
                                ("ior", (m,), np.float64), ("emissive", (m, 3), np.float64)):
             object.__setattr__(self, key, _frozen(f"materials.{key}", getattr(self, key), dt, shape))
         object.__setattr__(self, "names", _names("materials", self.names, m))
+        disp = self.dispersion
+        if disp.shape != (m,):
+            raise SceneError(f"materials.dispersion: expected shape ({m},), got {disp.shape}")
+        bad = ~(np.isfinite(disp) & (disp > 0))
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise SceneError(f"material {self.names[i]}: dispersion must be a finite number > 0 "
+                             f"(1 = none), got {float(disp[i])}")
+        object.__setattr__(self, "dispersion", _frozen("materials.dispersion", disp, np.float64, (m,)))
         if m == 0:
             raise SceneError("materials: the table is empty (a scene needs at least a default material)")
         if np.any(self.ior <= 0):
@@ -488,6 +506,8 @@ class Settings:
     are allowed but warned by `tracer.soft_shadows`.
     max_depth: bounces after the camera hit (POV-Ray max_trace_level = max_depth + 1);
     a path cut off by it contributes black.
+    spectral_samples: wavelengths a white ray splits into at a dispersive surface (POV-Ray's
+    dispersion_samples; tracer.dispersion), 2 ... MAX_SPECTRAL_SAMPLES.
     """
 
     width: int = 320
@@ -496,9 +516,10 @@ class Settings:
     max_depth: int = 5
     seed: int = 0
     light_samples: int = 4   # N: area lights are sampled on an N x N grid (N per axis; a power of two)
+    spectral_samples: int = 8   # wavelengths white light splits into at dispersive glass
 
     def __post_init__(self):
-        for key in ("width", "height", "spp", "max_depth", "seed", "light_samples"):
+        for key in ("width", "height", "spp", "max_depth", "seed", "light_samples", "spectral_samples"):
             object.__setattr__(self, key, int(getattr(self, key)))
         if self.width < 1 or self.height < 1:
             raise SceneError(f"settings: resolution must be positive, got {self.width}x{self.height}")
@@ -509,6 +530,9 @@ class Settings:
             raise SceneError("settings: max_depth must be >= 0")
         if self.light_samples < 1:
             raise SceneError(f"settings: light_samples must be >= 1, got {self.light_samples}")
+        if not 2 <= self.spectral_samples <= MAX_SPECTRAL_SAMPLES:
+            raise SceneError(f"settings: spectral_samples must be in [2, {MAX_SPECTRAL_SAMPLES}], "
+                             f"got {self.spectral_samples}")
 
     @property
     def samples_per_axis(self) -> int:

@@ -42,7 +42,8 @@ class Conversion:
 
 def load_scene(path, *, frame: float | None = None, camera: str | None = None, width: int = 320,
                height: int = 240, spp: int = 1, max_depth: int = 5,
-               light_samples: int = S.Settings.light_samples, stage: Usd.Stage | None = None,
+               light_samples: int = S.Settings.light_samples,
+               spectral_samples: int = S.Settings.spectral_samples, stage: Usd.Stage | None = None,
                conform: str = CONFORM_POLICY) -> Conversion:
     """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
 
@@ -51,8 +52,11 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
     through (None: see `usd_io.camera`). stage: the stage already opened from
     `path` (`usd_io.stage.open_stage`), so a batch of frames opens it once.
     conform: the aspectRatioConformPolicy fitting the film window to the image.
+    spectral_samples: the wavelengths white light splits into at dispersive glass
+    (`tracer.scene.Settings`).
     """
-    settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth, light_samples=light_samples)
+    settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth, light_samples=light_samples,
+                          spectral_samples=spectral_samples)
     report = Report()
     if stage is None:
         stage = open_stage(path, report)

@@ -84,6 +84,8 @@ class _SceneState:
 def _load_options(args, job: Job, stage) -> dict:
     """The keyword arguments of usd_io.load_scene for one job (command-line options first)."""
     extra = {} if getattr(args, "light_samples", None) is None else {"light_samples": args.light_samples}
+    if getattr(args, "spectral_samples", None) is not None:
+        extra["spectral_samples"] = args.spectral_samples
     return dict(frame=job.frame, camera=job.camera, width=job.width, height=job.height, spp=args.spp,
                 max_depth=args.max_depth, stage=stage, conform=job.conform, **extra)
 
