@@ -204,6 +204,10 @@ def _layer_relative(attr: Usd.Attribute, asset: str, time: Usd.TimeCode) -> str:
     """`asset` made absolute against the layer whose opinion gives the attribute's value."""
     if os.path.isabs(asset):
         return asset
+    for spec in attr.GetPropertyStack(time):
+        if spec.HasDefaultValue() or spec.layer.GetNumTimeSamplesForPath(spec.path):
+            return spec.layer.ComputeAbsolutePath(asset)
+    return asset
 
 
 def _light_frame(world: np.ndarray):

@@ -177,12 +177,9 @@ def test_dispersion_one_is_the_non_dispersive_kernel_exactly():
     assert kernel_dispersion(scene, P) is None
     neutral = kernel_dispersion(scene, P, force=True)
     assert neutral is not None and np.all(neutral.m_disp == 1.0)
-    images = []
-    for spectral in (None, neutral):
-        image = np.zeros((30, 40, 3))
-        counters = np.zeros((30, kernel.N_COUNTERS), dtype=np.int64)
-        kernel.render_rows(P, camera_media(P, scene), spectral, 40, 30, 1, 5, 0, 30, image, counters)
-        images.append(image)
+    forced = analyse(scene, force_all=True)
+    assert forced.dispersion
+    images = [render(scene).image, render(scene, effects=forced).image]
     assert images[0].max() > 0.1
     assert np.array_equal(images[0], images[1])
     assert np.array_equal(render(scene).image, images[0])
