@@ -92,7 +92,10 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache}
             out = subprocess.run([sys.executable, __file__, "--cold-child", "--res", *map(str, a.res),
-                                  "--spp", str(a.spp)], env=env, check=True, capture_output=True, text=True)
+                                  "--spp", str(a.spp)], env=env, capture_output=True, text=True)
+        if out.returncode != 0:
+            print(f"\nthe cold-cache child failed:\n{out.stderr}", file=sys.stderr)
+            return 1
         cold = json.loads(out.stdout.strip().splitlines()[-1])
         print(f"\ncold kernel cache, the whole suite: {len(cold['kernels'])} specialisations, "
               f"{cold['seconds']:.1f} s in all (scene loading included)\n")

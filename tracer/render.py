@@ -53,7 +53,7 @@ def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx
         if packed is None:
             sources = []
             packed = pack(scene, None, sources)
-        fx = kernel_args(scene, packed, effects, sources, warnings)
+        fx = kernel_args(scene, packed, effects, sources)
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)

@@ -70,3 +70,10 @@ def test_forcing_every_effect_on_says_so_and_changes_no_pixel():
     reasons = dict((name, why) for name, _, why in forced.reasons)
     assert reasons["refraction"].startswith("forced on (--effects all)")
     assert np.array_equal(render(scene).image, render(scene, all_effects=True).image)
+
+
+def test_compile_kernel_alone_builds_the_specialisation_the_scene_needs():
+    from tracer.render import compile_kernel
+    scene = _lonely_ball(lights=True)
+    assert compile_kernel(scene) >= 0.0
+    assert compile_kernel(scene, effects=analyse(scene, force_all=True)) >= 0.0
