@@ -168,6 +168,33 @@ def build_parser() -> argparse.ArgumentParser:
     add_batch_options(r)
     add_stitch_parser(sub)
 
+    a = sub.add_parser("accuracy", help="show what accuracy costs in time: sweep the quality knobs of a scene",
+                       description="Sweep each quality knob the scene uses (one at a time around spp 16, depth 5, "
+                                   "light samples 4, spectral samples 8; plus an spp x light-samples grid), time "
+                                   "every point (median trace seconds, JIT apart) and score it against a "
+                                   "reference (mean and p99 Delta E 2000, HDR-FLIP, linear RMSE). Writes "
+                                   "accuracy.json, accuracy.csv, accuracy.md and accuracy.png into --report. "
+                                   "Exit 0 done, 1 a render failed, 2 usage error.")
+    a.add_argument("scene", help="the USD stage")
+    a.add_argument("--knobs", metavar="LIST", default=None,
+                   help="comma-separated knobs to sweep: spp, max-depth, light-samples, spectral-samples "
+                        "(default: all; a knob the scene does not use is skipped with the reason)")
+    a.add_argument("--reference", default="auto", metavar="auto|PATH",
+                   help="auto: a Whitted render past the sweep's top, checked for convergence (default); "
+                        "or an EXR of the sweep's resolution")
+    a.add_argument("--pov", action="store_true",
+                   help="also render POV-Ray at 1/4/9/16 spp (and its area-light grids on soft-shadow scenes)")
+    a.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), default=(160, 120),
+                   help="resolution (default 160 120)")
+    a.add_argument("--repeats", type=_positive(int), default=3, help="timed renders per point (default 3)")
+    a.add_argument("--target", type=_positive(float), metavar="DE",
+                   help="print the cheapest measured settings with mean Delta E <= DE")
+    a.add_argument("--report", required=True, metavar="DIR", help="report directory (created)")
+    a.add_argument("--camera", metavar="PATH", help="camera prim path")
+    a.add_argument("--frame", type=float, help="time code")
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    a.set_defaults(verbose=False)
+
     e = sub.add_parser("export", help="write a USD stage as POV-Ray 3.7 SDL",
                        description="Write one frame of a USD stage as a self-contained POV-Ray 3.7 scene file. "
                                    "The SDL renders what `whitted render` renders, with the same numbers.")
@@ -334,12 +361,41 @@ def cmd_regress(args, report: Reporter) -> int:
     return exit_status(summary)
 
 
+def cmd_accuracy(args, report: Reporter) -> int:
+    from ci.accuracy import AccuracyError, check_reference_file, parse_knobs, run
+    from ci.accuracy_report import target_line, write_report
+    report_dir = Path(args.report)
+    if not report_dir.parent.is_dir():
+        raise UsageError(f"{report_dir}: parent directory {report_dir.parent} does not exist")
+    if report_dir.exists() and not report_dir.is_dir():
+        raise UsageError(f"{report_dir}: exists and is not a directory")
+    if not Path(args.scene).is_file():
+        raise UsageError(f"{args.scene}: no such scene file")
+    width, height = args.res
+    try:
+        knobs = parse_knobs(args.knobs)
+        ref_image = None if args.reference == "auto" else check_reference_file(args.reference, width, height)
+        result = run(args.scene, knobs=knobs, reference=args.reference, reference_image=ref_image, pov=args.pov,
+                     width=width, height=height, repeats=args.repeats, target=args.target, camera=args.camera,
+                     frame=args.frame, progress=report.info)
+    except AccuracyError as exc:
+        raise UsageError(str(exc)) from None
+    for w in result.warnings:
+        report.warn(w)
+    paths = write_report(result, report_dir)
+    if result.target is not None:
+        print(target_line(result.target))
+    print(f"{len(result.points)} points in {result.seconds:.0f}s; report: {paths['md']}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     report = Reporter(args.quiet, args.verbose)
     command = {"render": cmd_render, "export": cmd_export, "compare": cmd_compare,
-               "regress": cmd_regress, "stitch": cmd_stitch}[args.command]
+               "regress": cmd_regress, "stitch": cmd_stitch,
+               "accuracy": cmd_accuracy}[args.command]
     try:
         return command(args, report)
     except UsageError as exc:
