@@ -22,7 +22,8 @@ sys.path.insert(0, str(ROOT))
 
 #: name -> (scene, run() keyword arguments)
 CASES = {
-    "whitted": ("scenes/whitted.usda", dict(width=160, height=120, repeats=3)),
+    # reference 1024 spp (scale 4): at scale 2 (256 spp) its convergence figure was 0.14, the 64-spp error
+    "whitted": ("scenes/whitted.usda", dict(width=160, height=120, repeats=3, reference_scale=4)),
     "soft_sphere_light": ("scenes/soft_sphere_light.usda",
                           dict(width=96, height=72, repeats=2,
                                levels={"spp": (1, 4, 9, 16, 36), "light-samples": (1, 2, 4, 8)})),

@@ -275,12 +275,15 @@ def check_reference_file(path, width: int, height: int) -> np.ndarray:
 def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: int = 160,
         height: int = 120, repeats: int = 3, target: float | None = None, base: dict | None = None,
         levels: dict | None = None, pov_spp=POV_SPP, camera=None, frame=None, progress=None,
-        converged_de: float = CONVERGED_DE, reference_image: np.ndarray | None = None) -> Result:
+        converged_de: float = CONVERGED_DE, reference_image: np.ndarray | None = None,
+        reference_scale: int = 2) -> Result:
     """Run the sweep of `scene_path` (see the module docstring) and return its Result.
 
     knobs: the knobs asked for (a knob the scene does not use is skipped with its reason);
     reference: "auto" or the path of an EXR of width x height (`reference_image`: its pixels, already
-    read and checked by `check_reference_file`); base/levels: override BASE/LEVELS entries.
+    read and checked by `check_reference_file`); base/levels: override BASE/LEVELS entries;
+    reference_scale: how far past the top the auto reference goes (2: spp 4x, light and spectral 2x,
+    depth + 3; 4: spp 16x, 4x, depth + 5), its convergence check renders the level at half that scale.
     """
     from usd_io import load_scene
 
@@ -295,6 +298,8 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     for s in levels["spp"]:
         if int(round(s ** 0.5)) ** 2 != s:
             raise AccuracyError(f"spp level {s} is not a perfect square")
+    if int(reference_scale) != reference_scale or reference_scale < 2:
+        raise AccuracyError(f"reference scale must be an integer >= 2, got {reference_scale!r}")
     if reference != "auto" and reference_image is None:
         reference_image = check_reference_file(reference, width, height)
 
@@ -320,7 +325,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     pov_points = []
     if pov:
         pov_points = [("povray spp", "spp", s, {**base, "spp": s}) for s in pov_spp]
-        if used["light-samples"][0]:
+        if "light-samples" in swept:
             pov_points += [("povray light-samples", "light-samples", n, {**base, "light_samples": n})
                            for n in levels["light-samples"]]
 
@@ -339,8 +344,8 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     sweep.total = len({("whitted",) + _key(p[3]) for p in plan}) + len({_key(p[3]) for p in pov_points})
     if reference_image is None:
         from tracer.render import render
-        ref_s = reference_settings(levels, base, swept, 2)
-        prev_s = reference_settings(levels, base, swept, 1)
+        ref_s = reference_settings(levels, base, swept, reference_scale)
+        prev_s = reference_settings(levels, base, swept, reference_scale // 2)
         t0 = time.perf_counter()
         progress(f"reference: {settings_label(ref_s)}")
         ref_r = render(scene.with_settings(**ref_s))
@@ -349,7 +354,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
         prev_r = render(scene.with_settings(**prev_s))
         reference_image = ref_r.image
         conv_de = score(reference_image, prev_r.image)
-        ref_doc.update(settings=ref_s, previous_settings=prev_s, convergence_mean_de=conv_de["mean_de"],
+        ref_doc.update(scale=reference_scale, settings=ref_s, previous_settings=prev_s, convergence_mean_de=conv_de["mean_de"],
                        convergence_p99_de=conv_de["p99_de"], converged=conv_de["mean_de"] <= converged_de,
                        tolerance_de=converged_de, trace_seconds=ref_r.stats.trace_seconds,
                        previous_trace_seconds=prev_r.stats.trace_seconds, rays=ref_r.stats.rays,
@@ -361,7 +366,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
             warnings.append(f"the reference is not converged: its last two levels differ by mean Delta E "
                             f"{conv_de['mean_de']:.3f} > {converged_de:g}; errors below that are not resolved")
     else:
-        ref_doc.update(path=str(reference), settings=None, convergence_mean_de=None, converged=None)
+        ref_doc.update(scale=None, path=str(reference), settings=None, convergence_mean_de=None, converged=None)
     sweep.reference = np.asarray(reference_image, np.float64)
 
     rows = []

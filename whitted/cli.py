@@ -182,6 +182,10 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--reference", default="auto", metavar="auto|PATH",
                    help="auto: a Whitted render past the sweep's top, checked for convergence (default); "
                         "or an EXR of the sweep's resolution")
+    a.add_argument("--reference-scale", type=_positive(int), default=2, metavar="N",
+                   help="how far past the sweep's top the auto reference goes: spp N*N times the "
+                        "top, light and spectral samples N x, depth + N + 1; its convergence check renders "
+                        "the level at N/2 (default 2)")
     a.add_argument("--pov", action="store_true",
                    help="also render POV-Ray at 1/4/9/16 spp (and its area-light grids on soft-shadow scenes)")
     a.add_argument("--res", nargs=2, type=_positive(int), metavar=("W", "H"), default=(160, 120),
@@ -377,6 +381,7 @@ def cmd_accuracy(args, report: Reporter) -> int:
         ref_image = None if args.reference == "auto" else check_reference_file(args.reference, width, height)
         result = run(args.scene, knobs=knobs, reference=args.reference, reference_image=ref_image, pov=args.pov,
                      width=width, height=height, repeats=args.repeats, target=args.target, camera=args.camera,
+                     reference_scale=args.reference_scale,
                      frame=args.frame, progress=report.info)
     except AccuracyError as exc:
         raise UsageError(str(exc)) from None

@@ -48,7 +48,7 @@ TOP_KEYS = {"schema", "software", "scene", "resolution", "repeats", "base", "lev
 POINT_KEYS = {"series", "knob", "level", "engine", "settings", "label", "trace_seconds", "trace_seconds_all",
               "jit_seconds", "rays", "mean_de", "p99_de", "flip_mean", "rmse", "wall_seconds", "pareto"}
 KNOB_KEYS = {"knob", "used", "swept", "reason", "levels"}
-REFERENCE_KEYS = {"kind", "settings", "previous_settings", "convergence_mean_de", "convergence_p99_de",
+REFERENCE_KEYS = {"kind", "scale", "settings", "previous_settings", "convergence_mean_de", "convergence_p99_de",
                   "converged", "tolerance_de", "trace_seconds", "previous_trace_seconds", "rays", "seconds"}
 
 
@@ -120,6 +120,16 @@ def test_reference_convergence_is_reported(stage, spp_sweep):
     assert any("not converged" in w for w in result.warnings)
 
 
+def test_reference_scale(stage):
+    from ci.accuracy import reference_settings
+    levels = accuracy.LEVELS
+    s4 = reference_settings(levels, accuracy.BASE, ("spp", "max-depth", "light-samples"), 4)
+    assert (s4["spp"], s4["max_depth"], s4["light_samples"]) == (64 * 16, 13, 32)
+    assert s4["spectral_samples"] == accuracy.BASE["spectral_samples"]     # not swept: the base
+    with pytest.raises(AccuracyError, match="reference scale"):
+        run(stage, knobs=("spp",), width=W, height=H, reference_scale=1)
+
+
 def test_pareto_front_and_target():
     pts = [(1.0, 5.0, "a"), (2.0, 6.0, "b"), (3.0, 2.0, "c"), (4.0, 2.0, "d"), (5.0, 1.0, "e")]
     assert pareto_front(pts) == ["a", "c", "e"]
@@ -182,3 +192,22 @@ def test_reference_file_checks(tmp_path):
     write_image(tmp_path / "r.exr", np.zeros((H + 1, W, 3)))
     with pytest.raises(AccuracyError, match=f"reference is {W}x{H + 1}"):
         accuracy.check_reference_file(tmp_path / "r.exr", W, H)
+
+
+def test_jit_is_reported_apart_once_per_specialisation(spp_sweep):
+    result, _ = spp_sweep
+    jits = [p["jit_seconds"] for p in result.points]
+    assert jits[0] is not None and all(j is None for j in jits[1:])   # one kernel for every spp
+
+
+@pytest.mark.skipif(__import__("shutil").which("povray") is None, reason="POV-Ray is not installed")
+def test_povray_points_beside_whitted(stage):
+    result = run(stage, knobs=("spp", "light-samples"), width=16, height=12, repeats=1, pov=True,
+                 levels={"spp": (1, 4), "light-samples": (1, 2)}, pov_spp=(1, 4))
+    pov = [p for p in result.points if p["engine"] == "povray"]
+    assert {p["series"] for p in pov} == {"povray spp", "povray light-samples"}
+    assert all(p["rays"] is None and p["trace_seconds"] > 0 and p["mean_de"] >= 0 for p in pov)
+    assert not any(p["pareto"] for p in pov)            # the frontier is Whitted's
+    # light samples held (not swept): no POV-Ray area-light series either
+    held = run(stage, knobs=("spp",), width=16, height=12, repeats=1, pov=True, levels={"spp": (1,)}, pov_spp=(1,))
+    assert {p["series"] for p in held.points if p["engine"] == "povray"} == {"povray spp"}
