@@ -4,9 +4,10 @@
 
 For each of three scenes (the classic Whitted scene; a soft-shadow scene; the dispersive prism) it
 runs the `whitted accuracy` sweep (`ci.accuracy.run`) at a modest resolution, writes
-docs/figures/accuracy_<scene>.png and docs/accuracy_data/<scene>.{json,csv,md}, and prints each
-scene's table. The soft-shadow and prism scenes run smaller and with fewer levels, since their
-references (spp 4x the top, light/spectral samples 2x) multiply: see CASES.
+docs/figures/accuracy_<scene>.png and docs/accuracy_data/<scene>/accuracy.{json,csv}, and prints
+each scene's table (what docs/accuracy.md quotes). The soft-shadow and prism scenes run smaller and
+with fewer levels, since their references (spp 4x the top, light/spectral samples 2x) multiply: see
+CASES. Timings are only comparable within one run on one machine.
 """
 
 from __future__ import annotations
@@ -59,7 +60,9 @@ def main() -> int:
         result.scene = path
         d = data / name
         paths = write_report(result, d)
-        shutil.copyfile(paths["png"], out / "figures" / f"accuracy_{name}.png")
+        # the figure goes with the docs' others; the data keeps accuracy.json and accuracy.csv
+        paths["png"].replace(out / "figures" / f"accuracy_{name}.png")
+        paths["md"].unlink()
         doc = result.as_dict()
         print(to_markdown(doc, image=f"figures/accuracy_{name}.png", heading=2))
         print(target_line(doc["target"]))

@@ -156,13 +156,21 @@ class Result:
     warnings: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        from whitted import __version__
-        return {"schema": SCHEMA, "software": f"whitted {__version__}", "scene": self.scene,
+        return {"schema": SCHEMA, "software": f"whitted {_version()}", "scene": self.scene,
                 "resolution": [self.width, self.height], "repeats": self.repeats, "base": dict(self.base),
                 "levels": {k: list(v) for k, v in self.levels.items()}, "knobs": self.knobs,
                 "reference": self.reference, "points": self.points, "pareto": self.pareto,
                 "target": self.target, "machine": self.machine, "seconds": self.seconds,
                 "warnings": list(self.warnings)}
+
+
+def _version() -> str:
+    """The installed distribution's version (ci does not import the command line's package)."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("whitted")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def score(reference: np.ndarray, image: np.ndarray) -> dict:
