@@ -3,7 +3,11 @@
 Everything Whitted writes (images, SDL, reports) goes to a temporary name in the
 target's directory and is renamed into place; on any failure the temporary file
 is removed and the target is untouched. Files get the usual 0644-under-umask
-mode, not mkstemp's 0600, so CI artifacts stay readable.
+mode, not mkstemp's 0600, so CI artifacts stay readable. A process killed while
+writing (a farm worker lost mid-frame) leaves its hidden temporary file
+(`.NAME.XXXXXXXX.ext`); the next successful write of the same target removes such
+leftovers, so a re-rendered frame leaves nothing behind. (Two processes writing
+the very same target at once is a race either way; the batch planner refuses it.)
 """
 
 from __future__ import annotations
@@ -31,10 +35,24 @@ def atomic_path(path: str | os.PathLike):
         os.chmod(tmp, 0o666 & ~_umask())
         _fsync(tmp)  # the data is on disk before the name is: a crash never leaves a short file
         os.replace(tmp, path)
+        _remove_leftovers(path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _remove_leftovers(path: Path) -> None:
+    """Delete temporary files of `path` that a killed writer left (the pattern mkstemp used above)."""
+    for stale in path.parent.glob(f".{glob_escape(path.name)}.*{glob_escape(path.suffix or '.tmp')}"):
+        with contextlib.suppress(OSError):
+            stale.unlink()
+
+
+def glob_escape(text: str) -> str:
+    """`text` with glob's special characters made literal."""
+    import glob
+    return glob.escape(text)
 
 
 def _fsync(name: str) -> None:

@@ -4,6 +4,7 @@ tiles) and the `whitted stitch` command. The work is in whitted.plan, whitted.ba
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from whitted.errors import EXIT_OK, UsageError
@@ -72,14 +73,35 @@ def add_batch_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dask", metavar="ADDRESS",
                    help="render the frames (and tiles) as Dask tasks: a scheduler address (tcp://host:8786) "
                         "or local[:N] for N local worker processes (needs dask[distributed])")
+    g.add_argument("--kernel-cache", metavar="DIR",
+                   help="Numba kernel cache directory (sets NUMBA_CACHE_DIR here and on every --dask "
+                        "worker): a shared directory lets a farm compile each kernel once")
     g.add_argument("--tile-suffix", default="_tile%d",
                    help="inserted before the output's extension for a tile (default _tile%%d); or put "
                         "{tile} in the output")
 
 
 def check_batch_args(args) -> None:
+    if getattr(args, "kernel_cache", None):
+        use_kernel_cache(args.kernel_cache)
     if args.stats and not Path(args.stats).resolve().parent.is_dir():
         raise UsageError(f"{args.stats}: --stats directory {Path(args.stats).parent} does not exist")
+
+
+def use_kernel_cache(directory: str) -> str | None:
+    """Make `directory` this process's Numba kernel cache (NUMBA_CACHE_DIR, read when `tracer` is
+    first imported); a warning when tracer was already imported with another cache."""
+    import sys
+    wanted = str(Path(directory).resolve())
+    if "tracer" in sys.modules:
+        from tracer import kernel_cache_dir
+        if kernel_cache_dir().parent != Path(wanted):
+            return (f"--kernel-cache {wanted}: this process already uses {kernel_cache_dir().parent} "
+                    "(set it before the first render)")
+        return None
+    Path(wanted).mkdir(parents=True, exist_ok=True)
+    os.environ["NUMBA_CACHE_DIR"] = wanted
+    return None
 
 
 def add_stitch_parser(sub) -> None:

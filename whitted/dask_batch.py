@@ -45,16 +45,18 @@ def check_address(address: str) -> None:
         raise UsageError("--dask needs Dask's distributed scheduler: pip install 'dask[distributed]'") from None
 
 
-def connect(address: str):
-    """(client, cluster or None) for `address`."""
+def connect(address: str, kernel_cache: str | None = None):
+    """(client, cluster or None) for `address`; kernel_cache: NUMBA_CACHE_DIR for local workers."""
     from distributed import Client, LocalCluster
     m = _LOCAL.fullmatch(address)
     if m is None:
         return Client(address, timeout="30s"), None
     cores = os.cpu_count() or 1
     n = int(m.group(1) or cores)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           env={"NUMBA_NUM_THREADS": str(max(1, cores // n))})
+    env = {"NUMBA_NUM_THREADS": str(max(1, cores // n))}
+    if kernel_cache:
+        env["NUMBA_CACHE_DIR"] = str(Path(kernel_cache).resolve())
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, env=env)
     return Client(cluster), cluster
 
 
@@ -97,10 +99,15 @@ def render_task(args, job) -> dict:
     from whitted.batch import _SceneState, render_job
     from whitted.cli import _known_failures
     from whitted.plan import ScenePlan
+    collector = _Collector()
+    if getattr(args, "kernel_cache", None):
+        from whitted.batch_args import use_kernel_cache
+        problem = use_kernel_cache(args.kernel_cache)   # before this worker's first tracer import
+        if problem:
+            collector.warn(f"worker {os.getpid()}: {problem}")
     if args.threads:
         import numba
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-    collector = _Collector()
     t0 = time.perf_counter()
     try:
         sp = ScenePlan(job.scene, stage=_stage(job.scene))
@@ -118,7 +125,7 @@ def run_dask(args, address: str, plans, report, progress, records: list) -> None
     from distributed import as_completed
 
     from whitted.batch import FAILED, SKIPPED, FrameRecord, _record, emit, is_complete, scene_failed
-    client, cluster = connect(address)
+    client, cluster = connect(address, getattr(args, "kernel_cache", None))
     futures = {}
     done: list[tuple[int, FrameRecord]] = []
     index = 0

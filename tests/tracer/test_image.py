@@ -67,3 +67,14 @@ def test_read_missing_file_names_it(tmp_path):
 def test_nan_never_reaches_a_display_image():
     enc = image.encode_display(np.full((2, 2, 3), np.nan))
     assert np.all(enc == 0.0)
+
+
+def test_an_atomic_write_removes_what_a_killed_writer_of_the_same_file_left(tmp_path):
+    from tracer.atomic import write_bytes_atomic
+    stale = tmp_path / ".frame.0001.exr.abcd1234.exr"      # mkstemp's name for frame.0001.exr
+    stale.write_bytes(b"half a frame")
+    other = tmp_path / ".frame.0002.exr.abcd1234.exr"      # another frame's: not ours to remove
+    other.write_bytes(b"busy")
+    write_bytes_atomic(tmp_path / "frame.0001.exr", b"whole")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".frame.0002.exr.abcd1234.exr", "frame.0001.exr"]
+    assert (tmp_path / "frame.0001.exr").read_bytes() == b"whole"

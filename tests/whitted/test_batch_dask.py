@@ -3,6 +3,7 @@ pixels as a local render, skip-existing, a failing frame reported while the othe
 lines streamed back as frames complete, the stats in plan order."""
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -61,3 +62,60 @@ def test_bad_dask_address(tmp_path, capsys, address, message):
     code, text = _run(["render", ANIM, "-o", tmp_path / "a.exr", "--dask", address, *SMALL], capsys)
     assert code == EXIT_USAGE and message in text
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_run_has_its_frames_rendered_by_the_others(tmp_path, capsys):
+    """A real LocalCluster of two worker processes; one is SIGKILLed as soon as the first frame lands.
+    Every frame still lands, once, as a whole image, and the run exits 0: Dask reschedules what the
+    dead worker held, and atomic writes leave no partial frame under a final name."""
+    distributed = pytest.importorskip("distributed")
+    import os
+    import signal
+    import threading
+    import time
+
+    from whitted.batch import complete_image
+    out = tmp_path / "out"
+    out.mkdir()
+    killed = {}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:          # closed before the run: one client at a time
+            pid = sorted(client.run(os.getpid).values())[0]
+
+        def kill_one_worker():
+            deadline = time.time() + 300
+            while time.time() < deadline and not [p for p in out.glob("*.exr") if not p.name.startswith(".")]:
+                time.sleep(0.02)
+            os.kill(pid, signal.SIGKILL)
+            killed.update(pid=pid, frames_before=len([p for p in out.glob("*.exr") if not p.name.startswith(".")]))
+
+        killer = threading.Thread(target=kill_one_worker)
+        killer.start()
+        code, text = _run(["render", ANIM, "-o", out / "{stem}.####.exr", "--frames", "1:16", *SMALL,
+                           "--dask", cluster.scheduler_address, "--stats", tmp_path / "s.json"], capsys)
+        killer.join()
+    assert killed and killed["frames_before"] < 16, killed       # the kill happened mid-run
+    assert code == EXIT_OK, text
+    frames = sorted(p.name for p in out.iterdir())      # no temporary file left behind either
+    assert frames == [f"anim.{f:04d}.exr" for f in range(1, 17)]
+    assert all(complete_image(out / name, 32, 24) for name in frames)
+    stats = json.loads((tmp_path / "s.json").read_text())
+    assert [f["status"] for f in stats["frames"]] == ["done"] * 16
+
+
+def test_kernel_cache_option_sets_the_directory_before_the_tracer_is_imported(tmp_path):
+    """--kernel-cache DIR (what each Dask task applies on its worker): a fresh process's kernels go
+    under DIR; a process that already imported the tracer with another cache gets a warning."""
+    import subprocess
+    import sys
+    code = ("import sys; from whitted.batch_args import use_kernel_cache as u; "
+            "first = u(sys.argv[1]); import tracer; print(first, tracer.kernel_cache_dir()); "
+            "print(u(sys.argv[2]))")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "k"), str(tmp_path / "other")],
+                         capture_output=True, text=True, env=env, check=True).stdout.splitlines()
+    first, where = out[0].split(" ", 1)
+    assert first == "None" and where.startswith(str((tmp_path / "k").resolve()) + "/")
+    assert "already uses" in out[1] and str((tmp_path / "k").resolve()) in out[1]
