@@ -154,7 +154,8 @@ def naive_kernel():
     kernel = _copy("kernel", {"closest_hit": trace.closest_hit, "surface": trace.surface,
                               "new_stack": trace.new_stack, "local_shading": shade.local_shading,
                               "offset_point": naive_offset_point, "fresnel_dielectric": naive_fresnel_dielectric,
-                              "reflect": shade.reflect, "refract": shade.refract, "schlick": shade.schlick})
+                              "reflect": shade.reflect, "refract": shade.refract, "schlick": shade.schlick,
+                              "transmitted_ray": shade.transmitted_ray})
     # new_ray_stack and trace_sample are looked up from the copy's own globals (already there)
     return kernel
 

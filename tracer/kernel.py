@@ -49,8 +49,8 @@ from tracer.environment import env_radiance
 from tracer.depth_of_field import lens_point, pixel_lens_seed
 from tracer.dispersion import DISPERSION_EPSILON
 from tracer.pack import MAX_MEDIA, MESH_OBJECT
-from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, refract,
-                          schlick)
+from tracer.shade import (fresnel_dielectric, local_shading, offset_point, reflect, schlick,
+                          transmitted_ray)
 from tracer.trace import closest_hit, new_stack, surface
 from tracer.vec import normalize3
 
@@ -328,12 +328,8 @@ def trace_sample(P, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, re
             if spectral is not None:
                 _tag(st, sp0, sp, wave, mdisp)
         if tw > 0.0:
-            if abs(eta - 1.0) < 1e-10:
-                ex, ey, ez = dx, dy, dz
-            else:
-                ex, ey, ez = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
-            side = 1.0 if ex * gx + ey * gy + ez * gz >= 0.0 else -1.0
-            qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            qx, qy, qz, ex, ey, ez = transmitted_ray(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t, px, py, pz,
+                                                     gx, gy, gz, err)
             sp0 = sp
             sp = _push(st, sp, qx, qy, qz, ex, ey, ez, wr * tw, wg * tw, wb * tw, depth + 1,
                        new_media, new_mior, new_n, ptag + KIND_TRANSMIT, counters)
@@ -385,12 +381,8 @@ def _split(P, st, sp, spectral, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, 
         eg += cg * (refl + tw)
         eb += cb * (refl + tw)
         if tw > 0.0:
-            if abs(eta - 1.0) < 1e-10:
-                tx, ty, tz = dx, dy, dz
-            else:
-                tx, ty, tz = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
-            side = 1.0 if tx * gx + ty * gy + tz * gz >= 0.0 else -1.0
-            ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+            ox, oy, oz, tx, ty, tz = transmitted_ray(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t, px, py, pz,
+                                                     gx, gy, gz, err)
             sp0 = sp
             sp = _push(st, sp, ox, oy, oz, tx, ty, tz, wr * cr * tw, wg * cg * tw, wb * cb * tw, depth,
                        new_media, new_mior, new_n, ptag + KIND_TRANSMIT, counters)

@@ -372,3 +372,16 @@ def refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t):
     """Snell direction for incident d, normal n facing the incident side, eta = n_t / n_i."""
     k = cos_i / eta - cos_t
     return normalize3(dx / eta + k * nx, dy / eta + k * ny, dz / eta + k * nz)
+
+
+@njit(inline="always", **JIT)
+def transmitted_ray(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t, px, py, pz, gx, gy, gz, err):
+    """The refracted ray (straight on when index-matched) and its origin, spawned on the side it leaves:
+    (ox, oy, oz, tx, ty, tz)."""
+    if abs(eta - 1.0) < 1e-10:
+        tx, ty, tz = dx, dy, dz
+    else:
+        tx, ty, tz = refract(dx, dy, dz, nx, ny, nz, eta, cos_i, cos_t)
+    side = 1.0 if tx * gx + ty * gy + tz * gz >= 0.0 else -1.0
+    ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+    return ox, oy, oz, tx, ty, tz

@@ -7,6 +7,7 @@ import argparse
 import os
 from pathlib import Path
 
+from whitted.argtypes import non_negative_int, positive
 from whitted.errors import EXIT_OK, UsageError
 from whitted.progress import MODES
 
@@ -28,24 +29,8 @@ Without -o the stage's RenderSettings products name the outputs. Exit codes:
 """
 
 
-def _tile_count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-    return value
-
-
-def _index(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
+_tile_count = positive(int)
+_index = non_negative_int
 
 
 def add_batch_options(p: argparse.ArgumentParser) -> None:

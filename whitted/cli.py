@@ -15,6 +15,8 @@ from pathlib import Path
 
 from whitted.batch_args import BATCH_EPILOG, add_batch_options, add_stitch_parser, check_batch_args, cmd_stitch
 
+from whitted.argtypes import non_negative_int as _non_negative_int
+from whitted.argtypes import positive as _positive
 from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, UsageError
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "UsageError", "build_parser", "main"]
@@ -40,28 +42,6 @@ metadata); .png/.jpg/.tif are sRGB-encoded display images.
 It prints the effects simulated and skipped, the time split (load, JIT, build,
 trace, write) and rays per second. Exit code 0 done, 1 render failed, 2 usage.
 """
-
-
-def _positive(kind):
-    def parse(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}")
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-        return value
-    return parse
-
-
-def _non_negative_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
 
 
 def _spp(text):
