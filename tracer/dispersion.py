@@ -42,7 +42,7 @@ DISPERSION_EPSILON = 1.0e-10
 #: weights (N,3) colour c_k of each band; expo (N,) x_k, the exponent of D in n_k = I D^x_k;
 #: m_disp (M,) each material's D; obj_disp (objects,) the D of each object's transparent material
 #: (for camera rays that start inside glass; a mesh: its first transparent triangle's, as
-#: `tracer.pack.transparent_objects` takes the ior).
+#: `tracer.pack.transparent_materials` finds it).
 Spectral = namedtuple("Spectral", "weights expo m_disp obj_disp")
 
 
@@ -118,16 +118,8 @@ def kernel_dispersion(scene, packed, force: bool = False):
     if not on:
         m_disp = np.ones_like(m_disp)
     obj_disp = np.ones(len(packed.obj_kind))
-    from tracer.pack import MESH_OBJECT
-    for obj in range(len(packed.obj_kind)):
-        if packed.obj_kind[obj] == MESH_OBJECT:
-            p = int(packed.obj_ref[obj])
-            end = packed.proto_tri_off[p + 1] if p + 1 < len(packed.proto_tri_off) else len(packed.tri_v)
-            tm = packed.tri_mat[packed.proto_tri_off[p]:end]
-            tm = tm[packed.m_transparent[tm] > 0]
-            if len(tm):
-                obj_disp[obj] = m_disp[tm[0]]
-        elif packed.m_transparent[packed.obj_material[obj]]:
-            obj_disp[obj] = m_disp[packed.obj_material[obj]]
+    from tracer.pack import transparent_materials
+    for obj, mat in transparent_materials(packed):
+        obj_disp[obj] = m_disp[mat]
     return Spectral(weights=np.ascontiguousarray(band_weights(n)), expo=band_exponents(n),
                     m_disp=m_disp, obj_disp=obj_disp)

@@ -178,8 +178,8 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
 
 # -- transparent objects around the camera -------------------------------------------------
 
-def transparent_objects(P: Packed) -> list[tuple[int, float]]:
-    """(object id, ior) of every object with a transparent material (a mesh: its first such triangle)."""
+def transparent_materials(P: Packed) -> list[tuple[int, int]]:
+    """(object id, material) of every object with a transparent material (a mesh: its first such triangle's)."""
     out = []
     for obj in range(len(P.obj_kind)):
         if P.obj_kind[obj] == MESH_OBJECT:
@@ -188,10 +188,15 @@ def transparent_objects(P: Packed) -> list[tuple[int, float]]:
             m = P.tri_mat[P.proto_tri_off[p]:end]
             tm = m[P.m_transparent[m] > 0]
             if len(tm):
-                out.append((obj, float(P.m_ior[tm[0]])))
+                out.append((obj, int(tm[0])))
         elif P.m_transparent[P.obj_material[obj]]:
-            out.append((obj, float(P.m_ior[P.obj_material[obj]])))
+            out.append((obj, int(P.obj_material[obj])))
     return out
+
+
+def transparent_objects(P: Packed) -> list[tuple[int, float]]:
+    """(object id, ior) of every object with a transparent material (a mesh: its first such triangle)."""
+    return [(obj, float(P.m_ior[mat])) for obj, mat in transparent_materials(P)]
 
 
 def _closed(v: np.ndarray) -> bool:
