@@ -7,7 +7,9 @@ import pytest
 
 from tests.ci.test_accuracy import STAGE
 from tracer.image import write_image
-from whitted.cli import EXIT_OK, EXIT_USAGE, main
+from whitted.cli import EXIT_OK, EXIT_USAGE
+
+from cli_run import run_split as _run
 
 SMALL = ["--res", "32", "24", "--repeats", "1"]
 
@@ -17,12 +19,6 @@ def stage(tmp_path):
     path = tmp_path / "ball.usda"
     path.write_text(STAGE)
     return path
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def test_writes_report_and_prints_target(stage, tmp_path, capsys):

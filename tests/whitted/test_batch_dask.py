@@ -11,18 +11,12 @@ import numpy as np
 import pytest
 
 from tracer.image import read_image
-from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
+from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
-ANIM = Path(__file__).parent / "data" / "anim.usda"
-SMALL = ["--res", "32", "24"]
+from cli_run import ANIM, SMALL, run as _run
+
 BROKEN_AT_2 = ANIM.read_text().replace("float focalLength.timeSamples = {1: 50, 3: 70}",
                                        "float focalLength.timeSamples = {1: 50, 2: 0, 3: 70}")
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
 
 
 @pytest.mark.slow

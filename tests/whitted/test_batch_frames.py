@@ -12,19 +12,11 @@ from pxr import UsdUtils
 from tracer.image import read_image
 from usd_io import load_scene
 from usd_io.framespec import FrameSpecError, husk_frames, parse_frame_spec
-from whitted.cli import EXIT_OK, EXIT_USAGE, main
+from whitted.cli import EXIT_OK, EXIT_USAGE
 from whitted.errors import UsageError
 from whitted.outputs import Template
 
-DATA = Path(__file__).parent / "data"
-ANIM = DATA / "anim.usda"
-SMALL = ["--res", "32", "24"]
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
+from cli_run import ANIM, SMALL, run as _run
 
 
 # -- frame specs ---------------------------------------------------------------------------------

@@ -4,24 +4,15 @@ others, exit codes, the --stats JSON and the progress formats."""
 import io
 import json
 import re
-from pathlib import Path
 
 import pytest
 
 from tracer.image import read_image
 from whitted.batch import STATS_SCHEMA, complete_image
-from whitted.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, main
+from whitted.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 from whitted.progress import make_progress
 
-DATA = Path(__file__).parent / "data"
-ANIM = DATA / "anim.usda"
-SMALL = ["--res", "32", "24"]
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
+from cli_run import ANIM, SMALL, run as _run
 
 
 def test_per_frame_line(tmp_path, capsys):

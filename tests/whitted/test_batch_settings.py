@@ -7,8 +7,10 @@ import OpenImageIO as oiio
 import pytest
 
 from usd_io import load_scene
-from whitted.cli import EXIT_OK, EXIT_USAGE, build_parser, main
+from whitted.cli import EXIT_OK, EXIT_USAGE, build_parser
 from whitted.plan import build_plan
+
+from cli_run import run as _run
 
 ANIM = (Path(__file__).parent / "data" / "anim.usda").read_text()
 
@@ -58,12 +60,6 @@ def stage(tmp_path):
     path = tmp_path / "shot.usda"
     path.write_text(text + SETTINGS.replace("{out}", str(out)).replace("{{", "{").replace("}}", "}"))
     return path
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
 
 
 def _spec(path):

@@ -1,24 +1,16 @@
 """Batch rendering, step 5: --tile-count/--tile-index render one tile with its data window, and
 `whitted stitch` puts the tiles back bit-identical to a single render of the whole image."""
 
-from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
+from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from whitted.errors import UsageError
 from whitted.tiles import WINDOW_ATTR, tile_path, tile_window
 
-ANIM = Path(__file__).parent / "data" / "anim.usda"
-SMALL = ["--res", "32", "24"]
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
+from cli_run import ANIM, SMALL, run as _run
 
 
 def _native(path):

@@ -11,9 +11,10 @@ import pytest
 from tracer.image import read_image
 from whitted.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
 
+from cli_run import SMALL, run as _run
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ROOT / "scenes"
-SMALL = ["--res", "32", "24"]
 
 STAGE = """#usda 1.0
 (
@@ -42,12 +43,6 @@ def stage(tmp_path):
     path = tmp_path / "ball.usda"
     path.write_text(STAGE)
     return path
-
-
-def _run(argv, capsys):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out + out.err
 
 
 def test_render_writes_exr_and_png_and_reports(stage, tmp_path, capsys):
