@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from tracer.accel import I_KIND, MESH_OBJECT, closest_hit, surface
+from tracer.adaptive import contrast, encode
 from tracer.borrow import borrowed, keep_alive
 from tracer.depth_of_field import lens_point, pixel_lens_seed
 from tracer.environment import env_radiance
@@ -46,6 +47,7 @@ from tracer.raystack import (C_BAD_RAY, C_CAMERA, C_ENERGY_GAIN, C_MEDIA_OVERFLO
                              C_SECONDARY, C_SHADOW, N_COUNTERS, R_D, R_DEPTH, R_NMED, R_O, R_TAG, R_W, R_WAVE,
                              S_MDISP, S_MEDIA, S_MIOR, new_ray_stack, pop_media, push)
 from tracer.records import kernel_records
+from tracer.scene import MAX_AA_DEPTH
 from tracer.scatter import KIND_CAMERA, KIND_REFLECT, KIND_TIR, KIND_TRANSMIT, scatter  # noqa: F401
 from tracer.shade import local_shading
 from tracer.vec import normalize3
@@ -71,7 +73,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
     fog, env, textures, soft_shadows, spectral: the effect arguments or None. log: None in the
     render loop (pruned), or (K, LOG_FIELDS) rows for the first K rays popped (`trace_ray`).
     """
-    rays, scratch, stack = st
+    rays, scratch, stack, lgrid = st
     rr = 0.0
     rg = 0.0
     rb = 0.0
@@ -122,7 +124,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
             nx, ny, nz = -nx, -ny, -nz
         is_mesh = int(G.inst[obj, I_KIND]) == MESH_OBJECT
         lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
-                                         err, stack, shadows, soft_shadows, env, textures,
+                                         err, stack, lgrid, shadows, soft_shadows, env, textures,
                                          part if is_mesh else -1, b1, b2)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
@@ -164,8 +166,8 @@ def tile_count(width, row0, row1):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
-                 width, height, n_sub, max_depth, row0, row1, tile0, tile1, image, counters, stop):
+def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
+                 width, height, n_sub, max_depth, row0, row1, tile0, tile1, image, split, counters, stop):
     """Render tiles [tile0, tile1) of rows [row0, row1) into image (H, W, 3) float64; counters
     (tiles, N_COUNTERS) int64, one row per tile (`tile_count`), so no two threads share a row.
     stop (1,) int64: read before every pixel; non-zero returns at once (a cancelled render, whose
@@ -173,16 +175,28 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
 
     G, mats, lights, cam: the records (`tracer.records`); cm: the camera rays' media
     (`tracer.pack.CameraMedia`); shadows ... spectral: the effect arguments in
-    `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in). Releases the
+    `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in). aa: None
+    (stratified, n_sub x n_sub samples a pixel) or `tracer.adaptive.AdaptiveAA` (`adaptive_tile`),
+    which writes the samples each pixel's splits traced into split (H, W) int32. Releases the
     GIL: `tracer.render.run_kernel` runs one call per thread on disjoint tile ranges. The caller owns
     every argument for the whole call, so the tiles read borrowed copies (`tracer.borrow`).
     """
     n_split = 0
     if spectral is not None:
         n_split = spectral.weights.shape[0]
+    n_grid = 0
+    if soft_shadows is not None:
+        for li in range(soft_shadows.n.shape[0]):
+            n_grid = max(n_grid, soft_shadows.n[li])
     tiles_x = -(-width // TILE)
-    st_owner = new_ray_stack(max_depth, n_split)   # this call's scratch, alive for its whole loop
+    st_owner = new_ray_stack(max_depth, n_split, n_grid)   # this call's scratch, alive for its whole loop
     st = borrowed(st_owner)
+    n_lat = 2
+    if aa is not None:
+        n_lat = (1 << aa.depth) + 1
+    corners = np.empty(((TILE + 1) * (TILE + 1), 7))     # adaptive: a tile's pixel corners
+    buf = np.empty((n_lat * n_lat, 7))                    # adaptive: one pixel's lattice
+    quads = np.empty((3 * MAX_AA_DEPTH + 4, 4), dtype=np.int64)
     G, mats, lights, cam, cm = borrowed(G), borrowed(mats), borrowed(lights), borrowed(cam), borrowed(cm)
     fog, env, textures, lens = borrowed(fog), borrowed(env), borrowed(textures), borrowed(lens)
     soft_shadows, spectral = borrowed(soft_shadows), borrowed(spectral)
@@ -197,6 +211,14 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
         tx = k - ty * tiles_x
         y_end = min(row0 + (ty + 1) * TILE, row1)
         x_end = min((tx + 1) * TILE, width)
+        if aa is not None:
+            if not adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
+                                 soft_shadows, spectral, aa, width, height, max_depth, tx * TILE, row0 + ty * TILE,
+                                 x_end, y_end, image, split, st, cnt, corners, buf, quads, stop):
+                return
+            for c in range(N_COUNTERS):
+                counters[k, c] = cnt[c]
+            continue
         for y in range(row0 + ty * TILE, y_end):
             for x in range(tx * TILE, x_end):
                 if stop[0] != 0:
@@ -209,6 +231,107 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
         for c in range(N_COUNTERS):
             counters[k, c] = cnt[c]
     keep_alive(st_owner, cnt_owner)    # Numba frees an array after its last use: the owners outlive their copies
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
+                  width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, stop):
+    """Pixels [x0, x1) x [y0, y1) by adaptive anti-aliasing (`tracer.adaptive`, POV-Ray's +AM2):
+    the tile's pixel corners, then each pixel split where its corners differ. split[y, x]: the
+    samples pixel (x, y) traced beyond its corners. corners, buf, quads: scratch (`render_tiles`).
+    Returns False when `stop` was raised (the tile is then incomplete)."""
+    depth = aa.depth
+    S = 1 << depth                # lattice steps per pixel
+    n_lat = S + 1
+    cw = x1 - x0 + 1
+    for y in range(y0, y1 + 1):
+        if stop[0] != 0:
+            return False
+        for x in range(x0, x1 + 1):
+            _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows,
+                            spectral, width, height, max_depth, x * S, y * S, depth, st, cnt, corners,
+                            (y - y0) * cw + (x - x0))
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            if stop[0] != 0:
+                return False
+            for p in range(n_lat * n_lat):
+                buf[p, 3] = 0.0
+            for c in range(4):
+                cx = x + (c & 1)
+                cy = y + (c >> 1)
+                p = (c >> 1) * S * n_lat + (c & 1) * S
+                for q in range(7):
+                    buf[p, q] = corners[(cy - y0) * cw + (cx - x0), q]
+            traced = 0
+            quads[0, 0], quads[0, 1], quads[0, 2], quads[0, 3] = 0, 0, S, depth
+            qp = 1
+            ar = 0.0
+            ag = 0.0
+            ab = 0.0
+            while qp > 0:
+                qp -= 1
+                bx, by, step, level = quads[qp, 0], quads[qp, 1], quads[qp, 2], quads[qp, 3]
+                a = by * n_lat + bx
+                b = a + step
+                c = a + step * n_lat
+                d = c + step
+                t = aa.threshold
+                if level > 0 and (contrast(buf, a, b) >= t or contrast(buf, a, c) >= t or contrast(buf, a, d) >= t
+                                  or contrast(buf, b, c) >= t or contrast(buf, b, d) >= t
+                                  or contrast(buf, c, d) >= t):
+                    h = step // 2
+                    for m in range(5):      # left, top, right, bottom midpoints, centre
+                        ix = bx + (0 if m == 0 else step if m == 2 else h)
+                        iy = by + (0 if m == 1 else step if m == 3 else h)
+                        p = iy * n_lat + ix
+                        if buf[p, 3] == 0.0:
+                            _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
+                                            soft_shadows, spectral, width, height, max_depth, x * S + ix, y * S + iy,
+                                            depth, st, cnt, buf, p)
+                            traced += 1
+                    for q in range(4):
+                        quads[qp, 0] = bx + (q & 1) * h
+                        quads[qp, 1] = by + (q >> 1) * h
+                        quads[qp, 2] = h
+                        quads[qp, 3] = level - 1
+                        qp += 1
+                else:
+                    w = 0.25 * (step / S) * (step / S)
+                    ar += w * (buf[a, 0] + buf[b, 0] + buf[c, 0] + buf[d, 0])
+                    ag += w * (buf[a, 1] + buf[b, 1] + buf[c, 1] + buf[d, 1])
+                    ab += w * (buf[a, 2] + buf[b, 2] + buf[c, 2] + buf[d, 2])
+            image[y, x, 0] = ar
+            image[y, x, 1] = ag
+            image[y, x, 2] = ab
+            split[y, x] = traced
+    return True
+
+
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
+                    width, height, max_depth, lx, ly, depth, st, cnt, out, row):
+    """The sample at lattice point (lx, ly), in steps of 2^-depth pixels from the image's top-left
+    corner, into out[row]: linear r, g, b, traced flag 1, encoded r, g, b (`tracer.adaptive`).
+    A NaN or infinite sample counts as black (and is counted). The lens sample hangs on the point's
+    position on the finest lattice, so it is the same whatever the depth."""
+    S = 1 << depth
+    fx = lx / S / width - 0.5
+    fy = 0.5 - ly / S / height
+    lu0 = 0.0
+    lv0 = 0.0
+    if lens is not None:
+        shift = MAX_AA_DEPTH - depth
+        lu0, lv0, _ = pixel_lens_seed(lx << shift, ly << shift, 1)
+    ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, cam[5, 2] > 0.5, fx, fy, 0, 1, lu0, lv0, 0)
+    cnt[C_CAMERA] += 1
+    r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog, env,
+                           textures, soft_shadows, spectral, cm, 0, None)
+    if not (math.isfinite(r) and math.isfinite(g) and math.isfinite(b)):
+        cnt[C_NONFINITE] += 1
+        r = g = b = 0.0
+    out[row, 0], out[row, 1], out[row, 2], out[row, 3] = r, g, b, 1.0
+    out[row, 4], out[row, 5], out[row, 6] = encode(r), encode(g), encode(b)
 
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
@@ -298,7 +421,8 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
-    st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0])
+    n_grid = 0 if soft_shadows is None else int(np.max(soft_shadows.n, initial=0))
+    st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0], n_grid)
     R = kernel_records(P)
     rgb = trace_sample(R.geometry, R.mats, R.lights, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters,
                        True, True, fog, env, textures, soft_shadows, spectral, cm, 0, log)

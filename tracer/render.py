@@ -10,6 +10,7 @@ import numba
 import numpy as np
 
 from tracer import kernel
+from tracer.adaptive import kernel_aa
 from tracer.depth_of_field import dof_warning
 from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
@@ -45,13 +46,15 @@ class RenderResult:
     effects: Effects
     stats: RenderStats
     warnings: tuple = field(default=())
+    split: np.ndarray | None = None   # adaptive AA: (H,W) int32 samples each pixel's splits traced
 
 
 def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx: tuple | None = None,
-                   records=None) -> float:
+                   records=None, aa=False) -> float:
     """Compile (or load from the on-disk cache) the kernel specialised for this scene's types and
     effects; seconds taken. fx: the effect arguments (`tracer.effects.kernel_args`), records: the
-    kernel's records (`tracer.records.kernel_records`), if made."""
+    kernel's records (`tracer.records.kernel_records`), if made; aa: the anti-aliasing argument
+    (`tracer.adaptive.kernel_aa`; False: the scene settings')."""
     effects = analyse(scene) if effects is None else effects
     if fx is None:
         sources = None             # unknown for a given `packed`: kernel_args recomputes them
@@ -60,17 +63,23 @@ def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx
             packed = pack(scene, None, sources)
         fx = kernel_args(scene, packed, effects, sources)
     R = kernel_records(packed) if records is None else records
+    if aa is False:
+        aa = kernel_aa(scene.settings)
     t0 = time.perf_counter()
     image = np.zeros((1, 1, 3))
     counters = np.zeros((1, kernel.N_COUNTERS), dtype=np.int64)
-    kernel.render_tiles(*R, no_camera_media(), *fx, 1, 1, 1, 0, 0, 0, 0, 0, image, counters,   # no tiles: types only
-                        np.zeros(1, dtype=np.int64))
+    kernel.render_tiles(*R, no_camera_media(), *fx, aa, 1, 1, 1, 0, 0, 0, 0, 0, image,   # no tiles: types only
+                        np.zeros((1, 1), dtype=np.int32), counters, np.zeros(1, dtype=np.int64))
     return time.perf_counter() - t0
 
 
 def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, rows: tuple[int, int],
-               image: np.ndarray, cancelled=None, progress=None, threads: int | None = None) -> np.ndarray:
+               image: np.ndarray, cancelled=None, progress=None, threads: int | None = None, aa=None,
+               split: np.ndarray | None = None) -> np.ndarray:
     """Render rows [r0, r1) of `image`; returns the per-tile counters (tiles, N_COUNTERS).
+
+    aa: None (n_sub x n_sub stratified samples a pixel) or `tracer.adaptive.AdaptiveAA`, which
+    writes the samples each pixel's splits took into split (H, W) int32.
 
     `threads` worker threads (default: Numba's thread count, which `--threads` sets) each take the
     next batch of tiles until none is left (dynamic scheduling: an uneven image keeps every thread
@@ -83,6 +92,8 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
     in all) after each batch. Tiles are independent, so the image does not depend on the thread
     count or the batches."""
     r0, r1 = rows
+    if split is None:
+        split = np.zeros((1, 1) if aa is None else image.shape[:2], dtype=np.int32)
     n_tiles = kernel.tile_count(width, r0, r1)
     counters = np.zeros((max(n_tiles, 1), kernel.N_COUNTERS), dtype=np.int64)
     stop = np.zeros(1, dtype=np.int64)
@@ -105,8 +116,8 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
         try:
             while (span := take()) is not None:
                 start = time.perf_counter()
-                kernel.render_tiles(*R, media, *fx, width, height, n_sub, depth, r0, r1, span[0], span[1], image,
-                                    counters, stop)
+                kernel.render_tiles(*R, media, *fx, aa, width, height, n_sub, depth, r0, r1, span[0], span[1], image,
+                                    split, counters, stop)
                 with lock:
                     state["busy"] += time.perf_counter() - start
                     state["done"] += span[1] - span[0]
@@ -183,12 +194,18 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     if dof_warning(scene):
         warnings.append(dof_warning(scene))
     R = kernel_records(packed)
+    aa = kernel_aa(s)
+    if aa is not None and media.map.size > 1:
+        warnings.append("adaptive anti-aliasing needs one set of camera media for the whole film, but this "
+                        "orthographic film crosses a transparent object: stratified sampling used")
+        aa = None
     t_build = time.perf_counter() - t0
-    t_jit = compile_kernel(scene, packed, effects, fx, R)
+    t_jit = compile_kernel(scene, packed, effects, fx, R, aa)
     image = np.zeros((s.height, s.width, 3))
+    split = np.zeros((s.height, s.width) if aa is not None else (1, 1), dtype=np.int32)
     t0 = time.perf_counter()
     counters = run_kernel(R, media, fx, s.width, s.height, s.samples_per_axis, effects.depth,
-                          rows if rows is not None else (0, s.height), image, cancelled, progress)
+                          rows if rows is not None else (0, s.height), image, cancelled, progress, aa=aa, split=split)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,
@@ -205,4 +222,5 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
         warnings.append(f"{stats.energy_gain} scattering events gained energy (a bug: please report)")
     if stats.bad_rays:
         warnings.append(f"{stats.bad_rays} rays had a zero or non-finite direction and were not traced")
-    return RenderResult(image=image, effects=effects, stats=stats, warnings=tuple(warnings))
+    return RenderResult(image=image, effects=effects, stats=stats, warnings=tuple(warnings),
+                        split=split if aa is not None else None)

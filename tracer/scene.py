@@ -16,6 +16,7 @@ Conventions kept here (and relied on by every consumer):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -502,6 +503,12 @@ def latlong_mean(texture: np.ndarray) -> np.ndarray:
     return band @ rows / band.sum()
 
 
+#: Anti-aliasing modes (`Settings.aa`).
+AA_STRATIFIED, AA_ADAPTIVE = "stratified", "adaptive"
+#: Deepest adaptive split: 2^6 + 1 samples per pixel edge (POV-Ray allows +R9; 6 is 4096 samples a pixel).
+MAX_AA_DEPTH = 6
+
+
 @dataclass(frozen=True)
 class Settings:
     """Everything that changes pixels apart from the scene content.
@@ -515,6 +522,12 @@ class Settings:
     a path cut off by it contributes black.
     spectral_samples: wavelengths a white ray splits into at a dispersive surface (POV-Ray's
     dispersion_samples; tracer.dispersion), 2 ... MAX_SPECTRAL_SAMPLES.
+    aa: "stratified" (the n x n sub-pixel centres above, the reference) or "adaptive": pixel corners
+    first, a pixel square split in four, up to aa_depth times, where two of its corners differ by
+    aa_threshold or more (POV-Ray's +AM2 rule and contrast measure, tracer.adaptive); spp is then unused.
+    light_adaptive: -1 samples every area light's full N x N grid uniformly; L >= 0 is POV-Ray's
+    `adaptive L`: the grid's corners first, a region split in four where it is shallower than L
+    levels or its corners' light differs by more than 0.1 (tracer.soft_shadows).
     """
 
     width: int = 320
@@ -524,10 +537,24 @@ class Settings:
     seed: int = 0
     light_samples: int = 4   # N: area lights are sampled on an N x N grid (N per axis; a power of two)
     spectral_samples: int = 8   # wavelengths white light splits into at dispersive glass
+    aa: str = AA_STRATIFIED     # AA_STRATIFIED or AA_ADAPTIVE
+    aa_threshold: float = 0.1   # adaptive: split where two corners differ by this much (POV-Ray's +A)
+    aa_depth: int = 3           # adaptive: at most this many splits (POV-Ray's +R is aa_depth + 1)
+    light_adaptive: int = -1    # -1: full N x N area-light grid; L >= 0: POV-Ray's `adaptive L`
 
     def __post_init__(self):
-        for key in ("width", "height", "spp", "max_depth", "seed", "light_samples", "spectral_samples"):
+        for key in ("width", "height", "spp", "max_depth", "seed", "light_samples", "spectral_samples", "aa_depth",
+                    "light_adaptive"):
             object.__setattr__(self, key, int(getattr(self, key)))
+        object.__setattr__(self, "aa_threshold", float(self.aa_threshold))
+        if self.aa not in (AA_STRATIFIED, AA_ADAPTIVE):
+            raise SceneError(f"settings: aa must be {AA_STRATIFIED!r} or {AA_ADAPTIVE!r}, got {self.aa!r}")
+        if not (math.isfinite(self.aa_threshold) and self.aa_threshold >= 0.0):
+            raise SceneError(f"settings: aa_threshold must be finite and >= 0, got {self.aa_threshold}")
+        if not 0 <= self.aa_depth <= MAX_AA_DEPTH:
+            raise SceneError(f"settings: aa_depth must be in [0, {MAX_AA_DEPTH}], got {self.aa_depth}")
+        if self.light_adaptive < -1:
+            raise SceneError(f"settings: light_adaptive must be -1 (off) or >= 0, got {self.light_adaptive}")
         if self.width < 1 or self.height < 1:
             raise SceneError(f"settings: resolution must be positive, got {self.width}x{self.height}")
         n = int(round(self.spp ** 0.5))

@@ -93,13 +93,16 @@ def _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z, a2x, a2y
 
 
 @njit(**JIT)
-def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack):
+def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack,
+               lgrid):
     """Light li sampled on its N x N grid (POV-Ray's area_light with area_illumination on).
 
     Returns (C N.L summed, 3 values; highlight summed, 3 values; shadow rays traced), both already
     multiplied by vis / N^2: every sample's direction and distance drive its diffuse and highlight
     terms, and vis, the mean transmittance of the N^2 shadow rays, scales the light as a whole, as
-    POV-Ray's full area lighting does (trace.cpp ComputeFullAreaDiffuseLight).
+    POV-Ray's full area lighting does (trace.cpp ComputeFullAreaDiffuseLight). With
+    area.adaptive[li] >= 0 the transmittance is POV-Ray's adaptive quad-tree (`quadtree_visibility`)
+    instead; lgrid is its scratch.
     """
     mode = area.mode[li]
     n = area.n[li]
@@ -152,32 +155,124 @@ def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx
                     sb += s
     if dsum <= 0.0 and sr <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0
+    if area.adaptive[li] >= 0:
+        # POV-Ray's `adaptive L`: the quad-tree over the grid, split where its corners disagree. It
+        # compares the light's colour times each corner's transmittance: POV-Ray's light colour is
+        # J / (2 pi fd^2) for a faded light (pov_export.lights), E / pi for a distant one
+        csum = cr + cg + cb
+        if mode != AREA_DISTANT:
+            fd = lights[li, L_FADE]
+            csum /= 2.0 * math.pi * fd * fd
+        vis_mean, n_rays = quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, a1z,
+                                               a2x, a2y, a2z, px, py, pz, gx, gy, gz, err, stack, lgrid, csum)
+        w = vis_mean / (n * n)
+        return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n_rays
     # the shadow: every sample of the grid, whatever its shading (POV-Ray's quad-tree average,
     # uniform for N a power of two)
     vis = 0.0
     for j in range(n):
         for i in range(n):
-            u = grid_offset(i, n, circular)
-            v = grid_offset(j, n, circular)
-            lx, ly, lz, dist, fac = _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z,
-                                                 a2x, a2y, a2z, px, py, pz)
-            if dist == 0.0:
-                continue
-            side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
-            ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
-            vis += shadow_transmittance(G, mats, ox, oy, oz, lx, ly, lz, dist, stack)
+            vis += _grid_visibility(G, mats, lights, area, li, mode, n, circular, i, j, a1x, a1y, a1z, a2x, a2y, a2z,
+                                    px, py, pz, gx, gy, gz, err, stack)
     w = vis / (n * n) / (n * n)
     return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n * n
 
 
+@njit(inline="always", **JIT)
+def _grid_visibility(G, mats, lights, area, li, mode, n, circular, i, j, a1x, a1y, a1z, a2x, a2y, a2z, px, py, pz,
+                     gx, gy, gz, err, stack):
+    """Transmittance of the shadow ray from p to grid sample (i, j) of light li (0 where p is on it)."""
+    u = grid_offset(i, n, circular)
+    v = grid_offset(j, n, circular)
+    lx, ly, lz, dist, fac = _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z,
+                                         a2x, a2y, a2z, px, py, pz)
+    if dist == 0.0:
+        return 0.0
+    side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
+    ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
+    return shadow_transmittance(G, mats, ox, oy, oz, lx, ly, lz, dist, stack)
+
+
+#: The light-grid scratch (`lgrid`, `tracer.raystack.new_ray_stack`): N^2 cached transmittances, then
+#: the quad-tree's explicit stack of (u1, v1, u2, v2, level, weight) rows. Depth-first, a split leaves
+#: three siblings waiting per level, and N <= 2^QUAD_LEVELS keeps levels <= QUAD_LEVELS.
+QUAD_LEVELS = 12
+QUAD_STACK = 3 * QUAD_LEVELS + 4
+#: POV-Ray's fixed colour distance that splits a region of an adaptive area light (trace.cpp).
+LIGHT_ADAPTIVE_THRESHOLD = 0.1
+
+
 @njit(**JIT)
-def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, shadows,
+def quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, a1z, a2x, a2y, a2z, px, py, pz,
+                        gx, gy, gz, err, stack, lgrid, csum):
+    """POV-Ray's adaptive area-light shadow (trace.cpp TraceAreaLightSubsetShadowRay): the region
+    [u1, u2] x [v1, v2] of grid indices, from the whole grid at level 0, takes its four corners'
+    transmittances (each traced once, cached in lgrid); it is split at floor / ceil of its midpoints
+    into four where it is wider than one cell and either level < area.adaptive[li] or two adjacent
+    corners differ by more than LIGHT_ADAPTIVE_THRESHOLD in light (csum times the difference), and
+    is otherwise the mean of its corners. Returns (the weighted mean transmittance, rays traced)."""
+    nn = n * n
+    for k in range(nn):
+        lgrid[k] = -1.0
+    top = nn                 # the stack's rows start after the cache, 6 values each
+    lgrid[top + 0], lgrid[top + 1], lgrid[top + 2], lgrid[top + 3] = 0.0, 0.0, n - 1.0, n - 1.0
+    lgrid[top + 4], lgrid[top + 5] = 0.0, 1.0
+    sp = 1
+    total = 0.0
+    rays = 0
+    min_level = area.adaptive[li]
+    while sp > 0:
+        sp -= 1
+        r = nn + 6 * sp
+        u1, v1, u2, v2 = int(lgrid[r]), int(lgrid[r + 1]), int(lgrid[r + 2]), int(lgrid[r + 3])
+        level, weight = int(lgrid[r + 4]), lgrid[r + 5]
+        c0 = c1 = c2 = c3 = 0.0
+        for c in range(4):
+            u = u1 if c == 0 or c == 2 else u2
+            v = v1 if c < 2 else v2
+            t = lgrid[u * n + v]
+            if t < 0.0:
+                t = _grid_visibility(G, mats, lights, area, li, mode, n, circular, u, v, a1x, a1y, a1z, a2x, a2y,
+                                     a2z, px, py, pz, gx, gy, gz, err, stack)
+                lgrid[u * n + v] = t
+                rays += 1
+            if c == 0:
+                c0 = t
+            elif c == 1:
+                c1 = t
+            elif c == 2:
+                c2 = t
+            else:
+                c3 = t
+        if (u2 - u1 > 1 or v2 - v1 > 1) and sp + 4 <= QUAD_STACK and (
+                level < min_level or csum * max(abs(c0 - c1), abs(c1 - c3), abs(c3 - c2), abs(c2 - c0))
+                > LIGHT_ADAPTIVE_THRESHOLD):
+            mu0 = (u1 + u2) // 2            # floor((u1 + u2) / 2) for non-negative indices
+            mu1 = (u1 + u2 + 1) // 2        # ceil
+            mv0 = (v1 + v2) // 2
+            mv1 = (v1 + v2 + 1) // 2
+            for q in range(4):
+                r = nn + 6 * sp
+                lgrid[r + 0] = u1 if q == 0 or q == 2 else mu1
+                lgrid[r + 1] = v1 if q < 2 else mv1
+                lgrid[r + 2] = mu0 if q == 0 or q == 2 else u2
+                lgrid[r + 3] = mv0 if q < 2 else v2
+                lgrid[r + 4] = level + 1
+                lgrid[r + 5] = 0.25 * weight
+                sp += 1
+        else:
+            total += weight * 0.25 * (c0 + c1 + c2 + c3)
+    return total, rays
+
+
+@njit(**JIT)
+def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, lgrid, shadows,
                   soft_shadows, env, textures, tri, b1, b2):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
     v points to the viewer. shadows: None when no light can be occluded (no shadow rays
-    are compiled in). soft_shadows: None (every light a point or a direction, one shadow
+    are compiled in). lgrid: the area lights' grid scratch (`tracer.raystack.new_ray_stack`). soft_shadows: None (every light a point or a direction, one shadow
     ray each: Numba prunes the branch) or `tracer.soft_shadows.SoftShadows`, whose lights with
     mode > 0 are sampled by `area_light`. env: None, or the environment (`tracer.environment.EnvKernel`), whose
     unshadowed ambient term rho * Lbar joins the diffuse sum (so it is weighted by opacity, as
@@ -206,7 +301,7 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
         if soft_shadows is not None:
             if soft_shadows.mode[li] > 0:
                 cr, cg, cb, s_r, s_g, s_b, n_sh = area_light(G, mats, lights, soft_shadows, li, px, py, pz, gx, gy, gz,
-                                                             nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack)
+                                                             nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack, lgrid)
                 n_shadow += n_sh
                 dr += ar * cr
                 dg += ag * cg

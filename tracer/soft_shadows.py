@@ -13,6 +13,9 @@ discs, spheres and sun discs, `orient` axes (perpendicular to the direction to t
 centre) for spheres and distant lights, and a shadow fraction that multiplies the averaged
 unshadowed shading. So the two renderers agree at equal N, deterministically (no jitter).
 POV-Ray's quad-tree shadow average is uniform only for N a power of two; other N are warned.
+With `Settings.light_adaptive` L >= 0 the shadow is POV-Ray's adaptive quad-tree itself
+(`adaptive L`: corners first, split where they disagree; tracer.shade.quadtree_visibility), whose
+weights equal POV-Ray's for every N, so no N is warned then.
 
 A scene without such lights gets None: the kernel is exactly the one-shadow-ray-per-light kernel
 (Numba prunes every `soft_shadows is not None` branch), and `force=True` returns a neutral value
@@ -41,6 +44,7 @@ SoftShadows = namedtuple("SoftShadows", [
     "cone",       # (L,) cone half-angle, radians
     "softness",   # (L,)
     "focus",      # (L,)
+    "adaptive",   # (L,) int64: -1 = the full grid, uniformly; L >= 0 = POV-Ray's `adaptive L` (tracer.shade)
 ])
 
 
@@ -57,7 +61,8 @@ def kernel_soft_shadows(scene: Scene, packed=None, force: bool = False, warnings
     if not has_area_lights(scene) and not force:
         return None
     N = scene.settings.light_samples
-    if warnings is not None and has_area_lights(scene) and not is_power_of_two(N):
+    adaptive = scene.settings.light_adaptive
+    if warnings is not None and has_area_lights(scene) and not is_power_of_two(N) and adaptive < 0:
         warnings.append(f"light_samples {N} is not a power of two: POV-Ray's area-light shadow average "
                         "weights the grid unevenly, so the renderers will differ in penumbrae")
     mode = np.zeros(n_lights, dtype=np.int64)
@@ -81,4 +86,5 @@ def kernel_soft_shadows(scene: Scene, packed=None, force: bool = False, warnings
     return SoftShadows(mode=mode, n=n, size=size, axis1=axis1, axis2=axis2,
                        emit=np.ascontiguousarray(lights.direction, dtype=np.float64).copy(),
                        one_sided=one_sided, shaped=shaped, cone=lights.cone_angle.copy(),
-                       softness=lights.cone_softness.copy(), focus=lights.focus.copy())
+                       softness=lights.cone_softness.copy(), focus=lights.focus.copy(),
+                       adaptive=np.where((mode > 0) & (n > 1), adaptive, -1).astype(np.int64))

@@ -50,7 +50,9 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
                light_samples: int = S.Settings.light_samples,
                spectral_samples: int = S.Settings.spectral_samples, stage: Usd.Stage | None = None,
                conform: str = CONFORM_POLICY, settings: str | None = None,
-               subdiv_level: int | None = None) -> Conversion:
+               subdiv_level: int | None = None, aa: str = S.Settings.aa,
+               aa_threshold: float = S.Settings.aa_threshold, aa_depth: int = S.Settings.aa_depth,
+               light_adaptive: int = S.Settings.light_adaptive) -> Conversion:
     """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
 
     frame: the time code to read (None: the stage's startTimeCode if it authors
@@ -62,10 +64,12 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
     `usd_io.render_settings.settings_prim`) that disableDepthOfField and fog come from.
     spectral_samples: the wavelengths white light splits into at dispersive glass
     (`tracer.scene.Settings`). subdiv_level: how often subdivision surfaces are refined (None: about a
-    pixel per refined face, capped; `usd_io.subdiv_level`).
+    pixel per refined face, capped; `usd_io.subdiv_level`). aa, aa_threshold, aa_depth, light_adaptive:
+    the sampling of `tracer.scene.Settings`.
     """
     scene_settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth,
-                                light_samples=light_samples, spectral_samples=spectral_samples)
+                                light_samples=light_samples, spectral_samples=spectral_samples, aa=aa,
+                                aa_threshold=aa_threshold, aa_depth=aa_depth, light_adaptive=light_adaptive)
     report = Report()
     if stage is None:
         stage = open_stage(path, report)

@@ -78,3 +78,24 @@ def spectral_samples(text) -> int:
     if not 2 <= n <= MAX_SPECTRAL_SAMPLES:
         raise argparse.ArgumentTypeError(f"spectral samples must be in [2, {MAX_SPECTRAL_SAMPLES}], got {n}")
     return n
+
+
+def aa_threshold(text) -> float:
+    """Adaptive anti-aliasing threshold: a finite number >= 0 (0 splits every pixel to the full depth)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"the threshold must be a finite number >= 0, got {text!r}")
+    return value
+
+
+def aa_depth(text) -> int:
+    """Adaptive anti-aliasing depth: 0 (pixel corners only) to tracer.scene.MAX_AA_DEPTH splits."""
+    from tracer.scene import MAX_AA_DEPTH
+    n = non_negative_int(text)
+    if n > MAX_AA_DEPTH:
+        raise argparse.ArgumentTypeError(f"the adaptive depth must be in [0, {MAX_AA_DEPTH}] (each level can "
+                                         f"take four times the samples), got {n}")
+    return n

@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 
 from whitted import batch
-from whitted.argtypes import non_negative_int, perfect_square, positive, prim_path, spectral_samples, subdiv_level
+from whitted.argtypes import (aa_depth, aa_threshold, non_negative_int, perfect_square, positive, prim_path,
+                              spectral_samples, subdiv_level)
 from whitted.batch_args import (BATCH_EPILOG, add_batch_options, add_stitch_parser, check_batch_options,
                                 cmd_stitch)
 from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, UsageError, input_errors
@@ -72,6 +73,20 @@ def _scene_options(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument("--spectral-samples", type=spectral_samples, default=8, metavar="N",
                    help="wavelengths white light splits into at glass with whitted:dispersion != 1 "
                         "(2 to 64); POV-Ray gets dispersion_samples N (default 8)")
+    p.add_argument("--aa", choices=("stratified", "adaptive"), default="stratified",
+                   help="anti-aliasing: 'stratified' takes --spp samples in every pixel (the reference); "
+                        "'adaptive' samples pixel corners and splits a pixel in four, up to --aa-depth times, "
+                        "where its corners differ by --aa-threshold or more (POV-Ray's +AM2; --spp is unused). "
+                        "POV-Ray gets +AM2 +A T +R D+1 (default stratified)")
+    p.add_argument("--aa-threshold", type=aa_threshold, default=0.1, metavar="T",
+                   help="adaptive: the contrast that splits, the sum over r, g, b of the difference of "
+                        "colours encoded with gamma 2.5, as POV-Ray's +A (default 0.1)")
+    p.add_argument("--aa-depth", type=aa_depth, default=3, metavar="D",
+                   help="adaptive: at most D splits, 2^D + 1 samples per pixel edge (default 3)")
+    p.add_argument("--light-adaptive", type=non_negative_int, default=None, metavar="L",
+                   help="area lights: POV-Ray's 'adaptive L': the grid's corners first, a region split in four "
+                        "where it is shallower than L levels or its corners' light differs (default: the full "
+                        "N x N grid)")
     p.add_argument("--subdiv-level", type=subdiv_level, default=None, metavar="N",
                    help="refine subdivision surfaces N times, 0 (the cage) to 8 (default: so that a refined face "
                         "covers about a pixel, at most 4, with a warning when capped)")

@@ -14,6 +14,8 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from whitted.errors import input_errors
 from whitted.metadata import render_metadata
 from whitted.options import RenderOptions
@@ -144,6 +146,11 @@ def render_job(options: RenderOptions, stage, job: Job, state: SceneState, repor
             f"trace {st.trace_seconds:.2f}s, write {t_write:.2f}s")
         say(f"rays: {st.rays:,} ({st.camera_rays:,} camera, {st.secondary_rays:,} secondary, "
             f"{st.shadow_rays:,} shadow), {st.rays_per_second / 1e6:.2f} M rays/s")
+        if result.split is not None:
+            s = scene.settings
+            say(f"adaptive anti-aliasing (threshold {s.aa_threshold:g}, depth {s.aa_depth}): "
+                f"{st.camera_rays / (s.width * s.height):.2f} samples per pixel, "
+                f"{np.count_nonzero(result.split) / result.split.size:.1%} of pixels split")
     rec = job_record(job, DONE, seconds=time.perf_counter() - t0, rays=rays,
                      rays_per_second=rays / trace if trace > 0 else 0.0, load_seconds=t_load, jit_seconds=jit,
                      trace_seconds=trace)

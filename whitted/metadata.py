@@ -25,6 +25,9 @@ def render_metadata(scene, seconds: float, engine: str, tile=None) -> dict:
         "whitted:spp": scene.settings.spp,
         "whitted:max_depth": scene.settings.max_depth,
         "whitted:light_samples": scene.settings.light_samples,
+        "whitted:light_adaptive": scene.settings.light_adaptive,
+        "whitted:aa": (scene.settings.aa if scene.settings.aa == "stratified" else
+                       f"adaptive threshold {scene.settings.aa_threshold:g} depth {scene.settings.aa_depth}"),
         "whitted:camera": cam.name,
         "whitted:camera_eye": " ".join(repr(float(v)) for v in cam.eye),
         "whitted:camera_basis": " ".join(repr(float(v)) for v in (*cam.right, *cam.up, *cam.forward)),

@@ -27,6 +27,10 @@ class RenderOptions:
     max_depth: int = 5
     light_samples: int | None = None             # None: tracer.scene.Settings' default
     spectral_samples: int = 8
+    aa: str = "stratified"                       # --aa stratified | adaptive (tracer.scene.Settings.aa)
+    aa_threshold: float = 0.1
+    aa_depth: int = 3
+    light_adaptive: int | None = None            # None: the full grid
     subdiv_level: int | None = None              # None: about a pixel per refined face (usd_io.subdiv_level)
     camera: str | None = None
     frame: float | None = None
@@ -70,4 +74,6 @@ class RenderOptions:
         """The keyword arguments of usd_io.load_scene these options set (the job adds frame, camera, size)."""
         extra = {} if self.light_samples is None else {"light_samples": self.light_samples}
         return dict(spp=self.spp, max_depth=self.max_depth, spectral_samples=self.spectral_samples,
-                    subdiv_level=self.subdiv_level, **extra)
+                    subdiv_level=self.subdiv_level, aa=self.aa, aa_threshold=self.aa_threshold,
+                    aa_depth=self.aa_depth, light_adaptive=-1 if self.light_adaptive is None else self.light_adaptive,
+                    **extra)

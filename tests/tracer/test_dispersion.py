@@ -220,7 +220,7 @@ def test_a_narrow_slit_becomes_one_line_per_band():
 @pytest.mark.parametrize("depth,n", [(0, 2), (5, 8), (12, 64)])
 def test_ray_stack_holds_a_split(depth, n):
     """A path splits at most once: depth + n + 2 entries suffice (one sibling per level, n at the split)."""
-    rays, scratch, _ = new_ray_stack(depth, n)
+    rays, scratch, _, _ = new_ray_stack(depth, n)
     assert rays.shape[0] >= depth + n + 2
     assert rays.shape[1] == R_COLS and scratch.shape == (6, MAX_MEDIA)
 
