@@ -21,7 +21,7 @@ import signal
 import time
 
 from whitted.dask_executor import DaskExecutor, check_address
-from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
+from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, UsageError
 from whitted.executors import Executor, LocalExecutor
 from whitted.job import DONE, FAILED, INTERRUPTED, NOT_RUN, SKIPPED, FrameRecord, job_record
 from whitted.options import RenderOptions
@@ -29,6 +29,7 @@ from whitted.plan import build_plan
 from whitted.process import set_render_threads
 from whitted.progress import make_progress
 from whitted.stats import summary, write_stats
+from whitted.targeting import tune_to_target
 
 
 def interrupt_on_sigterm():
@@ -64,8 +65,17 @@ def run(options: RenderOptions, report) -> int:
         check_address(options.dask)
     else:
         set_render_threads(options.threads)
+    if options.target_frontier and options.target is None:
+        raise UsageError("--target-frontier needs --target DE")
+    if options.target is not None and options.engine != "whitted":
+        raise UsageError("--target chooses Whitted's sampling: it does not apply to --engine povray")
     plans = build_plan(options)
     jobs = [j for sp in plans for j in sp.jobs]
+    if options.target is not None:
+        tuned = tune_to_target(options, jobs, report)
+        if tuned is None:
+            return EXIT_FAILED
+        options = tuned
     remove_stale_temporaries(jobs)
     for out in planned_outputs(jobs):
         report.info(f"output: {out}")

@@ -87,6 +87,15 @@ def _scene_options(p: argparse.ArgumentParser, many: bool = False) -> None:
                    help="area lights: POV-Ray's 'adaptive L': the grid's corners first, a region split in four "
                         "where it is shallower than L levels or its corners' light differs (default: the full "
                         "N x N grid)")
+    if many:
+        p.add_argument("--target", type=positive(float), default=None, metavar="DE",
+                       help="choose the sampling (stratified --spp or adaptive --aa, light samples) as the cheapest "
+                            "setting whose mean Delta E 2000 against a converged image is at most DE: from a pilot "
+                            "of the first frame at low resolution, or from --target-frontier; the last frame is "
+                            "held back and checked. Overrides --spp, --aa*, --light-samples")
+        p.add_argument("--target-frontier", default=None, metavar="JSON",
+                       help="with --target: choose from this accuracy.json (`whitted accuracy --report`) "
+                            "instead of a pilot")
     p.add_argument("--subdiv-level", type=subdiv_level, default=None, metavar="N",
                    help="refine subdivision surfaces N times, 0 (the cage) to 8 (default: so that a refined face "
                         "covers about a pixel, at most 4, with a warning when capped)")

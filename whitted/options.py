@@ -31,6 +31,8 @@ class RenderOptions:
     aa_threshold: float = 0.1
     aa_depth: int = 3
     light_adaptive: int | None = None            # None: the full grid
+    target: float | None = None                  # --target DE: the sampling is chosen for it (whitted.targeting)
+    target_frontier: str | None = None           # --target-frontier: an accuracy.json to choose from
     subdiv_level: int | None = None              # None: about a pixel per refined face (usd_io.subdiv_level)
     camera: str | None = None
     frame: float | None = None
