@@ -36,8 +36,8 @@ from numba import njit
 from tracer.borrow import borrowed, f32_bits, keep_alive
 from tracer.bvh import slab_axis
 from tracer.columns import M_OPACITY, M_TRANSPARENT
-from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, ray_shear, shape_surface,
-                              watertight)
+from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, ray_point, ray_shear,
+                              shape_surface, watertight)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
 from tracer.vec import JIT, normalize3
 
@@ -391,17 +391,35 @@ def offset_point(px, py, pz, gx, gy, gz, err, side):
     return px + s * gx, py + s * gy, pz + s * gz
 
 
+@njit(inline="always", **JIT)
+def world_error(inst, obj, ex, ey, ez):
+    """World error scale of an object-space point whose error scale per axis is e: the largest row of
+    |M| e + |translation| of the object's transform (no absolute floor)."""
+    err = 0.0
+    for i in range(3):
+        c = I_XF + 4 * i
+        r = abs(inst[obj, c]) * ex + abs(inst[obj, c + 1]) * ey + abs(inst[obj, c + 2]) * ez + abs(inst[obj, c + 3])
+        if r > err:
+            err = r
+    return err
+
+
 @njit(**JIT)
 def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
     """World hit point, unit geometric normal, unit shading normal (both outward, unflipped),
     the material index and the point's rounding-error scale.
 
-    The point is computed on the surface (analytic shapes: reprojected; triangles: from the
-    barycentrics), so its error is relative to the magnitudes it is computed from: |p| in object
-    space for analytic shapes, the triangle's largest vertex coordinates for a triangle, then the
-    transform (the largest row of |M| e + |translation|; no absolute floor).
+    The point is computed on the surface, so its error is relative to the magnitudes it is computed
+    from, then through the transform (`world_error`): |p| in object space for analytic shapes
+    (reprojected). A triangle's point is the barycentric one, whose error scale is the triangle's
+    largest vertex coordinates, or o + t d, whose scale is the ray's (`tracer.intersect.ray_point`),
+    whichever is smaller: on a triangle far larger than the part that is hit the barycentric point
+    is off by ulps of its vertices, and the image, the offsets and the shadows would change with the
+    triangle's size (docs/robustness.md, "Hit points on big triangles").
     """
     inst = G.inst
+    lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
+    ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
     if int(inst[obj, I_KIND]) == MESH_OBJECT:
         v = G.tri_v
         ts = G.tri_s
@@ -419,23 +437,20 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
         else:
             sx, sy, sz = gx, gy, gz
         mat = int(ts[part, T_MAT])
-        ex = max(abs(v[part, 0]), abs(v[part, 3]), abs(v[part, 6]))
-        ey = max(abs(v[part, 1]), abs(v[part, 4]), abs(v[part, 7]))
-        ez = max(abs(v[part, 2]), abs(v[part, 5]), abs(v[part, 8]))
+        err = world_error(inst, obj, max(abs(v[part, 0]), abs(v[part, 3]), abs(v[part, 6])),
+                          max(abs(v[part, 1]), abs(v[part, 4]), abs(v[part, 7])),
+                          max(abs(v[part, 2]), abs(v[part, 5]), abs(v[part, 8])))
+        rx, ry, rz, ex, ey, ez = ray_point(lox, loy, loz, ldx, ldy, ldz, t, v[part, 0], v[part, 1], v[part, 2],
+                                           v[part, 3], v[part, 4], v[part, 5], v[part, 6], v[part, 7], v[part, 8])
+        err_ray = world_error(inst, obj, ex, ey, ez)
+        if ex + ey + ez < INF and err_ray < err:     # never for a NaN or infinite bound
+            px, py, pz, err = rx, ry, rz, err_ray
     else:
-        lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
-        ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
         px, py, pz, gx, gy, gz = shape_surface(int(inst[obj, I_KIND]), inst[obj, I_PARAMS:I_PARAMS + 4],
                                                lox, loy, loz, ldx, ldy, ldz, t, part)
         sx, sy, sz = gx, gy, gz
         mat = int(inst[obj, I_MAT])
-        ex, ey, ez = abs(px), abs(py), abs(pz)
-    err = 0.0
-    for i in range(3):
-        c = I_XF + 4 * i
-        r = abs(inst[obj, c]) * ex + abs(inst[obj, c + 1]) * ey + abs(inst[obj, c + 2]) * ez + abs(inst[obj, c + 3])
-        if r > err:
-            err = r
+        err = world_error(inst, obj, abs(px), abs(py), abs(pz))
     wx, wy, wz = xform_row(inst, obj, I_XF, px, py, pz, 1.0)
     # normals to world space with the inverse transpose (inv is world -> object)
     gx, gy, gz = normalize3(inst[obj, 0] * gx + inst[obj, 4] * gy + inst[obj, 8] * gz,

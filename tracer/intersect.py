@@ -7,8 +7,9 @@ same in both spaces and hits of different objects compare directly.
 Methods (docs/robustness.md, "Methods in detail" and "Sources"): Haines' perpendicular-distance discriminant and
 q-form roots for spheres; the same stable forms for the cylinder side; the
 Woop-Benthin-Wald watertight test for triangles; inclusive slab tests for boxes.
-Hit points are reprojected onto the surface (not o + t*d) so the error bound the
-spawned-ray offset assumes holds. Every routine returns `INF` for a miss and
+Hit points on analytic shapes are reprojected onto the surface (not o + t*d) so the error bound the
+spawned-ray offset assumes holds; on a triangle the point is either the barycentric one or o + t d
+(`ray_point`), whichever has the smaller error bound (`tracer.accel.surface`). Every routine returns `INF` for a miss and
 never divides by zero or takes the root of a negative number.
 
 Each `hit_*` returns (t, part): part tells `surface` which face, cap or side was hit.
@@ -31,7 +32,7 @@ def _gamma(n):
     return n * _EPS / (1.0 - n * _EPS)
 
 
-GAMMA2, GAMMA3, GAMMA5 = _gamma(2), _gamma(3), _gamma(5)
+GAMMA2, GAMMA3, GAMMA4, GAMMA5 = _gamma(2), _gamma(3), _gamma(4), _gamma(5)
 
 
 @njit(inline="always", **JIT)
@@ -310,12 +311,23 @@ def watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
     """Watertight ray-triangle test (Woop, Benthin, Wald 2013) on vertices p0, p1, p2, with the ray's
     `ray_shear` constants. Returns (t, b1, b2): barycentrics of vertices 1 and 2 (vertex 0 has
     1 - b1 - b2), t = INF for a miss. The one implementation: the kernel's triangle rows
-    (`tracer.accel.hit_triangle_row`) and `hit_triangle` both call it.
+    (`tracer.accel.hit_triangle_row`) and `hit_triangle` both call it (through `watertight_bounded`).
+    """
+    t, b1, b2, _ = watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
+                                      p2x, p2y, p2z, tmin, tmax)
+    return t, b1, b2
+
+
+@njit(inline="always", **JIT)
+def watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, tmin, tmax):
+    """`watertight` with its error bound: (t, b1, b2, delta_t), delta_t >= |t - exact t| (INF for a miss).
 
     A hit is accepted only if t is conservatively positive: t > deltaT, pbrt-v4's bound on the
     rounding error of t (t is the barycentric mean of the vertices' sheared z, so far or long
     triangles carry an absolute error proportional to their extent; without the bound a ray spawned
-    off a needle triangle 1e7 long re-hit it at t = 1e-3).
+    off a needle triangle 1e7 long re-hit it at t = 1e-3). The bound grows with the vertices' distance
+    from the ray's origin *along* the ray and with how thin the triangle is, not with its size across
+    the ray, so `ray_point` can place a hit on a huge triangle from it (docs/robustness.md).
     """
     okx, oky, okz = component(ox, oy, oz, kx), component(ox, oy, oz, ky), component(ox, oy, oz, kz)
     a0 = component(p0x, p0y, p0z, kx) - okx
@@ -334,14 +346,14 @@ def watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
     w1 = ax * cy - ay * cx
     w2 = bx * ay - by * ax
     if (u < 0.0 or w1 < 0.0 or w2 < 0.0) and (u > 0.0 or w1 > 0.0 or w2 > 0.0):
-        return INF, 0.0, 0.0
+        return INF, 0.0, 0.0, INF
     det = u + w1 + w2
     if det == 0.0:
-        return INF, 0.0, 0.0
+        return INF, 0.0, 0.0, INF
     tt = (u * a2 + w1 * b2 + w2 * c2) * sz
     t = tt / det
     if not (t > tmin and t < tmax):
-        return INF, 0.0, 0.0
+        return INF, 0.0, 0.0, INF
     # t must exceed its own error bound (pbrt-v4 IntersectTriangle, §6.8.7). pbrt bounds the error
     # of the sheared x, y with the *scaled* z, which assumes |d| ~ 1; object-space directions here are
     # unnormalised (1e-38 ... 1e38 under instance scales), so x and y take the unscaled z
@@ -356,5 +368,24 @@ def watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
     max_e = max(abs(u), abs(w1), abs(w2))
     delta_t = 3.0 * (GAMMA3 * max_e * max_z + delta_e * max_z + delta_z * max_e) / abs(det)
     if not t > delta_t:
-        return INF, 0.0, 0.0
-    return t, w1 / det, w2 / det
+        return INF, 0.0, 0.0, INF
+    return t, w1 / det, w2 / det, delta_t
+
+
+@njit(**JIT)
+def ray_point(ox, oy, oz, dx, dy, dz, t, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z):
+    """The hit o + t d of the ray on triangle p0 p1 p2, and its error scale (ex, ey, ez): the point is
+    within GAMMA4 * e of the exact hit, per axis (gamma(2) (|o| + |t d|) for the sum, |d| delta_t for t;
+    `watertight_bounded`). The scale follows the ray, not the vertices: on a triangle far larger than
+    the distance to its hit, it is far smaller than the barycentric point's. e = INF if the test
+    does not find the hit again (it always should: the same arithmetic on the same ray).
+    """
+    kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
+    th, _, _, dt = watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
+                                      p2x, p2y, p2z, -INF, INF)
+    px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
+    if th == INF:
+        return px, py, pz, INF, INF, INF
+    k = dt / GAMMA4
+    return (px, py, pz, abs(ox) + abs(t * dx) + abs(dx) * k, abs(oy) + abs(t * dy) + abs(dy) * k,
+            abs(oz) + abs(t * dz) + abs(dz) * k)

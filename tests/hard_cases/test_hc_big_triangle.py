@@ -9,8 +9,9 @@ so the image is the same for every s that float64 represents: 1e1 ... 1e12 here.
 Reference (docs/shading.md, closed form): at the hit point p of a pixel-centre ray,
 rho * C * (N . L) with C = J / (pi (fd^2 + d^2)), d = |light - p|, N = +Z, L the unit vector
 to the light, rho = 0.5, no highlight and no mirror (specular workflow, specular 0, roughness 1);
-black where the ray misses (p.y < 0). The values of s that fail today are xfail(strict): they
-flip to a failure, to be unmarked, once the kernel scales its offsets with the hit.
+black where the ray misses (p.y < 0). The kernel of 2026-12 failed s >= 1e5: its hit point was the
+barycentric one, off by ulps of the vertices (max abs error 3.0e-12 at s = 1e5, 1.5e-5 at 1e12);
+`tracer.accel.surface` now takes o + t d when its bound, from the watertight test's own, is smaller.
 
 Through USD the same stage also darkens with s for another reason: the lights' fade distance is
 1e-4 times the stage's bounding-box diagonal (docs/shading.md), 224 at s = 1e6 against a light
@@ -21,9 +22,12 @@ it measures the hit point alone.
 import numpy as np
 import pytest
 
-from hardcases import camera_rays, render_checked, report
+from hardcases import camera_rays, hits, render_checked, report
 from tracer import scene as S
 from tracer.builder import SceneBuilder, look_at_camera
+from tracer.pack import pack
+from tracer.shade import OFFSET, offset_point
+from tracer.trace import surface_at
 
 EYE, LIGHT, J, FD, RHO = (0.0, 1.0, 9.0), np.array([-3.0, 4.0, 6.0]), 100.0, 1e-4, 0.5
 WIDTH, HEIGHT = 32, 24
@@ -31,9 +35,10 @@ WIDTH, HEIGHT = 32, 24
 #: few of their ulps, and the shading's float64 steps, stay orders of magnitude under this (about 4500
 #: ulps of 1); an error that grows with s does not
 RTOL = 1e-12
-#: s the kernel of 2026-12 fails: its error grows in proportion to s (measured max abs error, peak 0.442:
-#: s=1e1 3.3e-16, 1e3 2.1e-14, 1e4 2.1e-13, 1e5 3.0e-12, 1e6 1.8e-11, 1e8 2.1e-9, 1e10 2.0e-7, 1e12 1.5e-5)
-FAILING_TODAY = {10.0 ** k for k in range(5, 13)}
+#: largest spawn offset allowed at any s: 1024 ulps (OFFSET) of 200, the magnitude of the ray's
+#: coordinates (below 10) times the watertight bound's factor on t (about 12 here); at s = 1e12 the
+#: vertices' ulps would give 0.11
+MAX_OFFSET = OFFSET * 200.0
 SIZES = [10.0 ** k for k in range(1, 13)]
 
 
@@ -68,10 +73,7 @@ def test_the_reference_sees_the_plane_and_the_empty_half():
     assert 0.01 < value.max() < 1.0 and clear.sum() > 0.9 * value.size
 
 
-@pytest.mark.parametrize("s", [pytest.param(s, id=f"s=1e{int(round(np.log10(s)))}", marks=[
-    pytest.mark.xfail(strict=True, reason="the hit point error grows with the triangle's vertices (in proportion to s), "
-                                          "not with the part that is hit (issue 14, item 10)")]
-    if s in FAILING_TODAY else []) for s in SIZES])
+@pytest.mark.parametrize("s", SIZES, ids=[f"s=1e{k}" for k in range(1, 13)])
 def test_big_triangle_image_does_not_depend_on_its_size(s):
     scene = big_triangle_scene(s)
     value, clear = reference(scene.camera)
@@ -81,3 +83,29 @@ def test_big_triangle_image_does_not_depend_on_its_size(s):
     error = np.abs(got - value)[clear]
     report("big_triangle", s=s, max_abs_error=float(error.max()), peak=float(got.max()))
     np.testing.assert_allclose(got[clear], value[clear], rtol=RTOL, atol=1e-12)
+
+
+@pytest.mark.parametrize("s", SIZES, ids=[f"s=1e{k}" for k in range(1, 13)])
+def test_big_triangle_spawn_offset_does_not_depend_on_its_size(s):
+    """Every pixel's hit: the point lies on z = 0 within its bound, the shadow ray's origin is above
+    the plane by at most MAX_OFFSET whatever s, and that ray reaches the light (no self-hit)."""
+    scene = big_triangle_scene(s)
+    P = pack(scene)
+    o, d = camera_rays(scene.camera, WIDTH, HEIGHT)
+    o, d = o.reshape(-1, 3), d.reshape(-1, 3)
+    t, obj, part, b1, b2 = hits(P, o, d)
+    hit = np.flatnonzero(obj >= 0)
+    assert len(hit) > WIDTH * HEIGHT // 4
+    lifts = []
+    for i in hit:
+        px, py, pz, gx, gy, gz, _, _, _, _, err = surface_at(P, obj[i], part[i], b1[i], b2[i], o[i], d[i], t[i])
+        assert abs(pz) <= OFFSET * err and gz == 1.0
+        q = np.array(offset_point(px, py, pz, gx, gy, gz, err, 1.0))
+        lifts.append(q[2])
+        to_light = LIGHT - q
+        dist = np.linalg.norm(to_light)
+        t2, obj2, _, _, _ = hits(P, q[None], (to_light / dist)[None], 0.0, dist)
+        assert obj2[0] == -1, f"the shadow ray from pixel {i} re-hits the triangle at t = {t2[0]}"
+    lifts = np.array(lifts)
+    report("big_triangle_offsets", s=s, max_offset=float(lifts.max()), min_offset=float(lifts.min()))
+    assert np.all(lifts > 0.0) and lifts.max() <= MAX_OFFSET
