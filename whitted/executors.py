@@ -2,7 +2,8 @@
 
 An executor runs every job of a plan and appends one `FrameRecord` per job
 (and per scene that could not be opened) to `records`, in plan order, calling
-`progress.advance()` after each; on Ctrl-C it records what it was doing and
+`progress.advance()` after each (the local executor also feeds it the frame's tiles as they finish,
+`progress.within`); on Ctrl-C it records what it was doing and
 lets KeyboardInterrupt propagate. `whitted.dask_executor` is the other one.
 `pending` walks a plan the same way for both: failed scenes and complete
 outputs (--skip-existing) are recorded there, the rest is yielded to run.
@@ -65,7 +66,7 @@ class LocalExecutor:
             state = states.setdefault(str(sp.path), SceneState())
             t0 = time.perf_counter()
             try:
-                rec = attempt(self.options, sp.stage, job, state, report, self.single)
+                rec = attempt(self.options, sp.stage, job, state, report, self.single, progress=progress)
             except KeyboardInterrupt:
                 records.append(job_record(job, INTERRUPTED, seconds=time.perf_counter() - t0))
                 raise

@@ -97,8 +97,11 @@ class SceneState:
             report.warn(text)
 
 
-def render_job(options: RenderOptions, stage, job: Job, state: SceneState, report, single: bool) -> FrameRecord:
-    """Load, render and write one job from the open `stage`; raises the packages' errors."""
+def render_job(options: RenderOptions, stage, job: Job, state: SceneState, report, single: bool,
+               progress=None) -> FrameRecord:
+    """Load, render and write one job from the open `stage`; raises the packages' errors. `progress`
+    (a `whitted.progress.Progress`, or None) follows the frame's tiles as Whitted renders them, and is
+    cleared before the job's own lines."""
     from tracer.image import write_image
     from usd_io import load_scene
     say = report.info if single else report.detail
@@ -119,7 +122,10 @@ def render_job(options: RenderOptions, stage, job: Job, state: SceneState, repor
     else:
         from tracer.render import render
         result = render(scene, all_effects=options.all_effects,
-                        rows=(job.tile.y0, job.tile.y1) if job.tile else None)
+                        rows=(job.tile.y0, job.tile.y1) if job.tile else None,
+                        progress=progress.within if progress is not None else None)
+        if progress is not None:
+            progress.clear()
         _say_effects(result.effects, state, report)
         for w in result.warnings:
             report.warn(f"frame {job.label}: {w}")
@@ -164,12 +170,12 @@ def _say_effects(fx, state: SceneState, report) -> None:
 
 
 def attempt(options: RenderOptions, stage, job: Job, state: SceneState, report, single: bool,
-            bugs_fail: bool = True) -> FrameRecord:
+            bugs_fail: bool = True, progress=None) -> FrameRecord:
     """render_job, a bad input turned into a failed record; a bug too if `bugs_fail` (else it is raised,
     so that a Dask task is retried). KeyboardInterrupt always propagates."""
     t0 = time.perf_counter()
     try:
-        return render_job(options, stage, job, state, report, single)
+        return render_job(options, stage, job, state, report, single, progress)
     except input_errors() as exc:
         return job_record(job, FAILED, seconds=time.perf_counter() - t0, error=str(exc))
     except Exception as exc:

@@ -133,10 +133,44 @@ def test_stats_schema(tmp_path, capsys):
 
 
 def test_alfred_progress_lines(tmp_path, capsys):
+    """0 at the start, every frame's share after it, and, within each frame of 4 tiles, at least one
+    step between (the first tile ends a batch of its own: tracer.render.run_kernel); never down."""
     code, text = _run(["render", ANIM, "-o", tmp_path / "a.####.exr", "--frames", "1:3", *SMALL,
                        "--progress", "alfred"], capsys)
     assert code == EXIT_OK
-    assert re.findall(r"^ALF_PROGRESS (\d+)%$", text, re.M) == ["0", "33", "66", "100"]
+    got = [int(p) for p in re.findall(r"^ALF_PROGRESS (\d+)%$", text, re.M)]
+    assert got[0] == 0 and got[-1] == 100 and got == sorted(got) and len(got) == len(set(got))
+    ends = [0, 33, 66, 100]
+    assert all(e in got for e in ends)
+    for lo, hi in zip(ends, ends[1:]):
+        assert any(lo < p < hi for p in got), (lo, hi, got)
+    frame_lines = [l for l in text.splitlines() if l.startswith("frame ")]
+    assert len(frame_lines) == 3 and all(": done in " in l for l in frame_lines)
+
+
+def _pieces(text: str) -> list[str]:
+    """What a terminal shows line by line: the text split at newlines and carriage returns."""
+    return [p for p in re.split(r"[\r\n]", text) if p.strip()]
+
+
+def test_bar_moves_within_a_frame(tmp_path, capsys):
+    """One frame of 64 x 48 (12 tiles): the bar shows the frame's share before the frame is done,
+    and the frame's own lines start a line of their own (the bar is cleared before them)."""
+    code, text = _run(["render", ANIM, "-o", tmp_path / "a.exr", "--res", "64", "48", "--progress", "bar"],
+                      capsys)
+    assert code == EXIT_OK
+    pieces = _pieces(text)
+    shares = [int(m) for p in pieces for m in re.findall(r"^\[[.#]{30}\] 0/1 frames, frame (\d+)% ", p)]
+    assert shares and all(0 < f < 100 for f in shares) and shares == sorted(shares), pieces
+    assert any(re.match(r"^\[#{30}\] 1/1 frames ", p) for p in pieces), pieces
+    wrote = [p for p in pieces if "wrote" in p or "effects:" in p]
+    assert wrote and all(p.startswith(("wrote ", "effects: ")) for p in wrote), wrote
+
+
+def test_quiet_run_prints_no_progress(tmp_path, capsys):
+    """-q (stderr not a terminal, so no bar): nothing at all on a good run, within the frame either."""
+    code, text = _run(["render", ANIM, "-o", tmp_path / "a.exr", "--res", "64", "48", "-q"], capsys)
+    assert code == EXIT_OK and text == ""
 
 
 def test_progress_modes():
@@ -156,3 +190,19 @@ def test_progress_modes():
     p.start()
     p.advance()
     assert quiet.getvalue() == ""
+
+
+def test_alfred_within_a_frame_steps():
+    """The run's percent with the current frame's share: printed when it goes up, the frame's last
+    tiles left to the frame's own line (no duplicate), never above 100."""
+    out = io.StringIO()
+    p = make_progress("alfred", 2, out)
+    p.start()
+    p.within(1, 4)
+    p.within(1, 4)          # no change: no line
+    p.within(4, 4)          # the frame's end is advance()'s
+    p.advance()
+    p.within(2, 4)
+    p.within(1, 4)          # a late report from another thread: never goes down
+    p.advance()
+    assert re.findall(r"^ALF_PROGRESS (\d+)%$", out.getvalue(), re.M) == ["0", "12", "50", "75", "100"]
