@@ -39,6 +39,10 @@ def test_whitted_demo():
     assert s.materials.metallic[mirror] == 1 and s.materials.roughness[mirror] == 0
     assert s.materials.opacity[glass] == 0 and s.materials.ior[glass] == 1.5
     assert sorted(s.lights.kind) == [S.POINT_LIGHT, S.DISTANT_LIGHT]
+    # the blue sky: a constant dome of L = 0.4 * (0.25, 0.5, 1), whose mean is L itself
+    assert s.environment.texture is None
+    np.testing.assert_allclose(s.environment.radiance, [0.1, 0.2, 0.4], rtol=1e-6)
+    np.testing.assert_allclose(s.environment.mean_radiance, [0.1, 0.2, 0.4], rtol=1e-6)
 
 
 def test_prim_mesh_triangle_counts():
