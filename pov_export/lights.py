@@ -17,7 +17,9 @@ Area lights (docs/shading.md, "Soft shadows"), N = settings.light_samples per ax
   both ways);
 - DistantLight with an angle: the parallel light with ``area_light`` of size 2 D tan(angle/2)
   at its distance D, ``circular orient``: sample directions fill the sun's cone.
-N = 1 writes no area_light (the light's centre). ShapingAPI: ``spotlight radius = falloff =
+N = 1 writes no area_light (the light's centre). With settings.light_adaptive L >= 0 every area
+light also says ``adaptive L``: POV-Ray's quad-tree, which the tracer's shadow reproduces
+(`tracer.shade.quadtree_visibility`), so its weights are uniform for every N and no N is warned. ShapingAPI: ``spotlight radius = falloff =
 cone angle, tightness = focus`` (+1 for rect/disk); what that cannot say is warned.
 
 POV-Ray keeps colours in single precision: a light colour beyond the largest 32-bit float
@@ -54,10 +56,12 @@ def _spotlight(position, direction, cone_deg: float, softness: float, tightness:
             f"point_at {vec(target)}")
 
 
-def _area(axes: str, n: int, extra: str = "") -> str:
+def _area(axes: str, n: int, adaptive: int, extra: str = "") -> str:
+    """``area_light`` with n x n samples (none for n <= 1), ``adaptive`` when it is >= 0."""
     if n <= 1:
         return ""
-    return f" area_light {axes}, {n}, {n}{extra} area_illumination on"
+    level = f" adaptive {adaptive}" if adaptive >= 0 else ""
+    return f" area_light {axes}, {n}, {n}{level}{extra} area_illumination on"
 
 
 def parallel_light_anchor(bounds, direction) -> tuple[np.ndarray, np.ndarray]:
@@ -78,6 +82,7 @@ def lights_sdl(scene: Scene, bounds) -> str:
     lights = scene.lights
     terms = light_terms(lights)
     n = scene.settings.light_samples
+    adaptive = scene.settings.light_adaptive
     blocks = []
     for i in range(len(lights)):
         kind = int(lights.kind[i])
@@ -91,7 +96,7 @@ def lights_sdl(scene: Scene, bounds) -> str:
             colour = terms.intensity[i] / (2.0 * np.pi * fd * fd)
             extra = _spotlight(pos, lights.direction[i], cone, soft, focus) if lights.is_shaped(i) else ""
             if lights.is_area(i):
-                extra += _area(_perpendicular_pair(orient_size(lights, i)), n, " circular orient")
+                extra += _area(_perpendicular_pair(orient_size(lights, i)), n, adaptive, " circular orient")
             blocks.append(f"{head}\nlight_source {{ {vec(pos)}, {emitted(colour, 'light ' + lights.names[i], scene.source)}{extra} "
                           f"fade_distance {num(fd)} fade_power 2 }}")
         elif kind in (RECT_LIGHT, DISK_LIGHT):
@@ -100,7 +105,7 @@ def lights_sdl(scene: Scene, bounds) -> str:
             extra = _spotlight(pos, lights.direction[i], cone if shaped else 90.0, soft if shaped else 0.0,
                                1.0 + (focus if shaped else 0.0))
             axis1, axis2 = fixed_axes(lights, i)
-            extra += _area(f"{vec(axis1)}, {vec(axis2)}", n, "" if kind == RECT_LIGHT else " circular")
+            extra += _area(f"{vec(axis1)}, {vec(axis2)}", n, adaptive, "" if kind == RECT_LIGHT else " circular")
             blocks.append(f"{head}\nlight_source {{ {vec(pos)}, {emitted(colour, 'light ' + lights.names[i], scene.source)}{extra} "
                           f"fade_distance {num(fd)} fade_power 2 }}")
         elif kind == DISTANT_LIGHT:
@@ -112,7 +117,7 @@ def lights_sdl(scene: Scene, bounds) -> str:
             extra = ""
             if lights.is_area(i):
                 dist = float(np.linalg.norm(location - target))
-                extra = _area(_perpendicular_pair(dist * orient_size(lights, i)), n, " circular orient")
+                extra = _area(_perpendicular_pair(dist * orient_size(lights, i)), n, adaptive, " circular orient")
             blocks.append(f"{head}\nlight_source {{ {vec(location)}, "
                           f"{emitted(terms.irradiance[i] / np.pi, 'light ' + lights.names[i], scene.source)} "
                           f"parallel point_at {vec(target)}{extra} }}")
@@ -139,7 +144,8 @@ def light_warnings(scene: Scene) -> list[str]:
             if cone >= 90.0:
                 out.append(f"{lights.names[i]}: shaping cone angle {cone:g} degrees: POV-Ray's spotlight cuts "
                            f"at {ONE_SIDED_DEGREES} degrees and gives nothing behind the light")
-    if any(lights.is_area(i) for i in range(len(lights))) and not is_power_of_two(scene.settings.light_samples):
+    if (any(lights.is_area(i) for i in range(len(lights))) and not is_power_of_two(scene.settings.light_samples)
+            and scene.settings.light_adaptive < 0):
         out.append(f"light_samples {scene.settings.light_samples} is not a power of two: POV-Ray's area-light "
                    "shadow average weights its grid unevenly")
     return out
