@@ -36,11 +36,16 @@ class Renders:
     warnings: tuple
 
 
+#: Sampling settings an override may give, passed to `usd_io.load_scene` as they are; POV-Ray gets
+#: the anti-aliasing that matches them (`ci.povcache.render_cached`).
+SAMPLING_KEYS = ("spectral_samples", "light_samples", "light_adaptive", "aa", "aa_threshold", "aa_depth")
+
+
 def load_case_scene(case: SceneCase, **overrides):
     """Convert the case's stage with its settings; overrides may also give camera and frame."""
     from usd_io import load_scene
     s = {**case.settings, **overrides}
-    extra = {"spectral_samples": s["spectral_samples"]} if "spectral_samples" in s else {}
+    extra = {k: s[k] for k in SAMPLING_KEYS if k in s}
     return load_scene(case.path, width=s["width"], height=s["height"], spp=s["spp"], max_depth=s["max_depth"],
                       camera=s.get("camera"), frame=s.get("frame"), **extra)
 

@@ -5,7 +5,9 @@ pixel centre) and, for spp = n*n > 1, a render at n*W x n*H box-downsampled by
 n, which places POV-Ray's rays on the tracer's stratified n x n sub-pixel
 centres (docs/shading.md, Camera and pixels). A camera with depth of field is
 rendered at W x H: POV-Ray's focal blur spreads its blur_samples over the whole
-pixel itself (`pov_export.camera`). The EXR is linear half float.
+pixel itself (`pov_export.camera`). So is a render given POV-Ray's own
+anti-aliasing options (`antialias`, e.g. `tracer.adaptive.povray_options`: +AM2 is
+the tracer's adaptive rule), which take the place of ``-A``. The EXR is linear half float.
 
 Isolation: POV-Ray runs with its own empty ini (``POVINI``) and ``HOME`` (so no
 user or Debian ini changes the options), in a fresh run directory (`pov_export.rundir`:
@@ -42,7 +44,7 @@ from pov_export.environment import environment_files, write_files
 from pov_export.camera import focal_blur
 from pov_export.sdl import OWN_DIRECTIVES, directives, scene_to_sdl, write_text_atomic
 from pov_export.textures import texture_files, write_texture_files
-from tracer.scene import Scene
+from tracer.scene import AA_ADAPTIVE, Scene
 
 #: Executable looked up on PATH.
 POVRAY_EXECUTABLE = "povray"
@@ -87,14 +89,21 @@ def pov_warnings(log: str, *, ignore: tuple = ()) -> list[str]:
 
 
 def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 600,
-                  workdir=None, keep_sdl=None) -> PovResult:
+                  workdir=None, keep_sdl=None, antialias: tuple = ()) -> PovResult:
     """Render `scene` with POV-Ray (see the module docstring).
 
+    antialias: POV-Ray's anti-aliasing options (e.g. ``+AM2 +A0.1 +R4 -J``) in place of ``-A``; POV-Ray
+    then samples each pixel itself at W x H. Required when the scene's settings ask for adaptive
+    anti-aliasing: pass `tracer.adaptive.povray_options(scene.settings)` (a Numba module, which
+    pov_export may not import).
     threads: POV-Ray render threads (default: the CPUs this process may use).
     timeout: seconds before the povray process group is killed (PovrayTimeout).
     workdir: parent directory of the temporary run directory (default: the system's).
     keep_sdl: a path to keep the SDL at (written atomically before rendering).
     """
+    if scene.settings.aa == AA_ADAPTIVE and not antialias:
+        raise ValueError("the scene's settings ask for adaptive anti-aliasing, and render_povray was given no "
+                         "antialias options: pass tracer.adaptive.povray_options(scene.settings)")
     exe = find_povray()
     sdl = scene_to_sdl(scene)
     foreign = sorted(set(directives(sdl)) - set(OWN_DIRECTIVES))
@@ -105,11 +114,12 @@ def render_povray(scene: Scene, *, threads: int | None = None, timeout: float = 
         write_texture_files(scene, Path(keep_sdl).parent)
         write_files(environment_files(scene), Path(keep_sdl).parent)
         kept = write_text_atomic(keep_sdl, sdl)
-    # with focal blur POV-Ray samples the whole pixel itself (pov_export.camera): render at 1x
-    n = 1 if focal_blur(scene.camera) else scene.settings.samples_per_axis
+    # with focal blur or its own anti-aliasing POV-Ray samples the whole pixel itself: render at 1x
+    n = 1 if focal_blur(scene.camera) or antialias else scene.settings.samples_per_axis
     raw, trace, wall, command, log = run_sdl(sdl, scene.settings.width * n, scene.settings.height * n,
                                              threads=threads, timeout=timeout, workdir=workdir, executable=exe,
-                                             files={**texture_files(scene), **environment_files(scene)})
+                                             files={**texture_files(scene), **environment_files(scene)},
+                                             antialias=tuple(antialias))
     image = box_downsample(raw, n)
     return PovResult(image, trace, wall, kept, command, log)
 
@@ -124,9 +134,10 @@ def box_downsample(image: np.ndarray, n: int) -> np.ndarray:
 
 
 def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, timeout: float = 600,
-            workdir=None, executable: str | None = None, files: dict | None = None):
+            workdir=None, executable: str | None = None, files: dict | None = None, antialias: tuple = ()):
     """Render SDL text at width x height in a fresh temporary directory (removed afterwards).
 
+    antialias: POV-Ray's anti-aliasing options in place of ``-A`` (anti-aliasing off).
     files: images the SDL reads, {file name: linear (H, W, 3) pixels}, written into that directory
     as float EXR (the only place the sandboxed POV-Ray may read).
 
@@ -147,7 +158,7 @@ def run_sdl(sdl: str, width: int, height: int, *, threads: int | None = None, ti
         conf.mkdir(parents=True)
         (conf / "povray.conf").write_text(_USER_CONF.format(workdir=tmp), encoding="ascii")
         command = (exe, "+Iscene.pov", "+Oout.exr", "+FE", f"+W{width}", f"+H{height}",
-                   "-D", "-P", "-A", "+GS", "+GW", f"+WT{threads}")
+                   "-D", "-P", *(antialias or ("-A",)), "+GS", "+GW", f"+WT{threads}")
         log, wall = _run(command, tmp, timeout)
         out = Path(tmp) / "out.exr"
         _raise_on_failure(log, out, sdl)
@@ -217,6 +228,14 @@ def _read_exr(path: Path, width: int, height: int) -> np.ndarray:
                                f"float, whose largest value is 65504 (is a light or an emissive surface far "
                                "too bright?)")
     return np.ascontiguousarray(pixels, dtype=np.float32)
+
+
+def sample_counts(log: str) -> tuple[int, int] | None:
+    """POV-Ray's (pixels, samples) statistic: the rays it traced at pixel positions, and the extra
+    anti-aliasing samples (all camera rays = their sum); None if the log has no statistics. Pixels
+    counts every render block's corners, so it is a little more than (W+1) x (H+1)."""
+    m = re.search(r"Pixels:\s+(\d+)\s+Samples:\s+(\d+)", log)
+    return (int(m.group(1)), int(m.group(2))) if m else None
 
 
 def _trace_seconds(log: str) -> float | None:

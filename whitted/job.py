@@ -114,9 +114,11 @@ def render_job(options: RenderOptions, stage, job: Job, state: SceneState, repor
     if options.engine == "povray":
         from pov_export.povray import render_povray
         from pov_export.sdl import export_warnings
+        from tracer.adaptive import povray_options
         for w in export_warnings(scene):
             state.warn_once(w, report)
-        res = render_povray(scene, threads=options.threads, timeout=options.timeout)
+        res = render_povray(scene, threads=options.threads, timeout=options.timeout,
+                            antialias=tuple(povray_options(scene.settings)))
         image, trace, rays, jit, bad = res.image, res.wall_seconds, 0, 0.0, 0
     else:
         from tracer.render import render

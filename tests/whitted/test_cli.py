@@ -126,3 +126,24 @@ def test_console_script_help_and_exit_code(tmp_path):
     r = subprocess.run(cmd + ["render", str(tmp_path / "x.usda"), "-o", str(tmp_path / "o.exr")],
                        capture_output=True, text=True)
     assert r.returncode == EXIT_FAILED and "x.usda" in r.stderr
+
+
+@pytest.mark.povray
+@pytest.mark.skipif(subprocess.run(["which", "povray"], capture_output=True).returncode != 0,
+                    reason="povray is not installed (apt-get install povray)")
+def test_povray_engine_gets_the_adaptive_options(tmp_path, capsys, monkeypatch):
+    import pov_export.povray as povray
+    calls = []
+    real = povray.render_povray
+
+    def spy(scene, **kw):
+        calls.append(kw.get("antialias"))
+        return real(scene, **kw)
+
+    monkeypatch.setattr(povray, "render_povray", spy)
+    out = tmp_path / "pov.exr"
+    code, text = _run(["render", SCENES / "whitted.usda", "-o", out, "--engine", "povray", "--aa", "adaptive",
+                       "--aa-threshold", "0.2", "--aa-depth", "1", *SMALL], capsys)
+    assert code == EXIT_OK, text
+    assert calls == [("+AM2", "+A0.2", "+R2", "-J", "Antialias_Gamma=2.5")]
+    assert read_image(out).shape == (24, 32, 3)
