@@ -16,9 +16,18 @@ top + 3; a knob not swept stays at the base), checked to
 have stopped changing by rendering the level below it too (the sweep's top) and reporting the mean
 Delta E between the two: the "convergence" figure. Errors below it are not resolved.
 
+Adaptive points, beside the uniform ones (with the knob they belong to):
+
+- spp: Whitted's adaptive anti-aliasing (``aa`` adaptive) over a ladder of thresholds x depths;
+- light-samples: adaptive area lights (``light_adaptive`` L) at POV-Ray's usual 2^k + 1 grid sizes.
+
 With ``pov=True`` the same scene goes through POV-Ray at the project's spp-matched supersampling
-(1/4/9/16 spp) and, for soft-shadow scenes, across area_light grids (the light-samples levels),
-timed by POV-Ray's own Trace Time and scored against the same reference.
+(1/4/9/16 spp), with +AM2 at the same thresholds x depths as Whitted's adaptive points (the same
+rule, `tracer.adaptive.povray_options`), with +AM1 (POV-Ray's other method: a pixel that differs from
+its neighbours is supersampled R x R) over thresholds x R, and, for soft-shadow scenes, across
+area_light grids (the light-samples levels) and the same ``adaptive L`` points; timed by POV-Ray's
+own Trace Time and scored against the same reference. Every point records the camera rays it
+traced (POV-Ray's: its Pixels + Samples statistic).
 
 ``ci.accuracy_report`` writes the json/csv/markdown/plot; ``whitted accuracy`` is the command line.
 """
@@ -33,20 +42,28 @@ from pathlib import Path
 
 import numpy as np
 
-SCHEMA = "whitted-accuracy/1"
+#: /2: settings carry aa, aa_threshold, aa_depth and light_adaptive; points carry antialias (POV-Ray's
+#: options) and camera_rays; the adaptive series
+SCHEMA = "whitted-accuracy/2"
 
 #: knob name on the command line -> tracer.scene.Settings field
 KNOB_FIELDS = {"spp": "spp", "max-depth": "max_depth", "light-samples": "light_samples",
                "spectral-samples": "spectral_samples"}
 KNOBS = tuple(KNOB_FIELDS)
 #: the base setting every one-knob sweep varies around (the manifest-like defaults)
-BASE = {"spp": 16, "max_depth": 5, "light_samples": 4, "spectral_samples": 8}
+BASE = {"spp": 16, "max_depth": 5, "light_samples": 4, "spectral_samples": 8, "aa": "stratified",
+        "aa_threshold": 0.1, "aa_depth": 3, "light_adaptive": -1}
 #: the levels each knob is swept over
 LEVELS = {"spp": (1, 4, 9, 16, 36, 64), "max-depth": tuple(range(9)), "light-samples": (1, 2, 4, 8),
           "spectral-samples": (2, 4, 8, 16)}
 #: POV-Ray's anti-aliasing points: the spp-matched supersampling (render n x larger with -A, box
 #: downsample), and area_light grids for soft-shadow scenes
 POV_SPP = (1, 4, 9, 16)
+#: the adaptive ladders: Whitted's adaptive AA and POV-Ray's +AM2 over thresholds x depths, POV-Ray's
+#: +AM1 over thresholds x R (R x R samples in a pixel it supersamples), and adaptive area lights: the
+#: levels L at POV-Ray's usual 2^k + 1 grid sizes
+ADAPTIVE = {"thresholds": (0.3, 0.1, 0.03), "depths": (1, 2, 3), "am1_r": (2, 3, 4),
+            "light_levels": (0, 1), "light_sizes": (5, 9, 17)}
 #: a reference whose last two levels differ by more than this mean Delta E is "not converged"
 CONVERGED_DE = 0.1
 #: error may rise by this much (mean Delta E) between spp levels and still count as monotone
@@ -86,13 +103,52 @@ def knob_use(scene) -> dict[str, tuple[bool, str]]:
     }
 
 
-def _key(settings: dict) -> tuple:
-    return tuple(settings[f] for f in ("spp", "max_depth", "light_samples", "spectral_samples"))
+def _key(settings: dict, antialias=()) -> tuple:
+    return tuple(settings[f] for f in BASE) + tuple(antialias)
 
 
-def settings_label(s: dict) -> str:
-    return (f"spp={s['spp']} depth={s['max_depth']} light={s['light_samples']} "
-            f"spectral={s['spectral_samples']}")
+def settings_label(s: dict, antialias=()) -> str:
+    """One line naming a point's settings; the adaptive ones and POV-Ray's +AM1 options when used."""
+    label = (f"spp={s['spp']} depth={s['max_depth']} light={s['light_samples']} "
+             f"spectral={s['spectral_samples']}")
+    if s.get("aa") == "adaptive":
+        label += f" aa=adaptive T={s['aa_threshold']:g} D={s['aa_depth']}"
+    if s.get("light_adaptive", -1) >= 0:
+        label += f" light-adaptive={s['light_adaptive']}"
+    if antialias and s.get("aa") != "adaptive":
+        label += " " + " ".join(o for o in antialias if o.startswith(("+AM", "+A", "+R")))
+    return label
+
+
+def am1_options(threshold: float, r: int) -> tuple:
+    """POV-Ray's +AM1 (non-recursive supersampling: R x R rays in a pixel that differs from its
+    neighbours by the threshold), without jitter and with +AM2's contrast gamma."""
+    from tracer.adaptive import AA_GAMMA
+    return ("+AM1", f"+A{threshold:.9g}", f"+R{r}", "-J", f"Antialias_Gamma={AA_GAMMA:g}")
+
+
+def adaptive_plan(base: dict, swept, pov: bool, adaptive: dict) -> tuple[list, list]:
+    """The adaptive points (Whitted's, POV-Ray's) of the swept knobs: (series, knob, level, settings,
+    antialias) each; POV-Ray's +AM2 and adaptive-light points get their options from the settings."""
+    whitted, povray = [], []
+    if "spp" in swept:
+        for t in adaptive["thresholds"]:
+            for d in adaptive["depths"]:
+                s = {**base, "aa": "adaptive", "aa_threshold": float(t), "aa_depth": int(d)}
+                whitted.append(("adaptive aa", "spp", f"T={t:g} D={d}", s, ()))
+                if pov:
+                    povray.append(("povray +AM2", "spp", f"T={t:g} D={d}", s, None))
+        if pov:
+            povray += [("povray +AM1", "spp", f"T={t:g} R={r}", dict(base), am1_options(t, r))
+                       for t in adaptive["thresholds"] for r in adaptive["am1_r"]]
+    if "light-samples" in swept:
+        for lv in adaptive["light_levels"]:
+            for n in adaptive["light_sizes"]:
+                s = {**base, "light_samples": int(n), "light_adaptive": int(lv)}
+                whitted.append((f"light-adaptive {lv}", "light-samples", f"N={n} L={lv}", s, ()))
+                if pov:
+                    povray.append((f"povray light-adaptive {lv}", "light-samples", f"N={n} L={lv}", s, None))
+    return whitted, povray
 
 
 def reference_settings(levels: dict, base: dict, swept, factor: int = 2) -> dict:
@@ -126,13 +182,16 @@ class Measurement:
     flip_mean: float
     rmse: float
     wall_seconds: float | None = None
+    camera_rays: int | None = None   # Whitted's camera rays; POV-Ray's Pixels + Samples statistic
+    antialias: tuple = ()            # POV-Ray's anti-aliasing options (none: -A, the spp supersample)
 
     def as_dict(self) -> dict:
-        return {"engine": self.engine, "settings": dict(self.settings), "label": settings_label(self.settings),
+        return {"engine": self.engine, "settings": dict(self.settings),
+                "label": settings_label(self.settings, self.antialias),
                 "trace_seconds": self.trace_seconds, "trace_seconds_all": list(self.trace_all),
-                "jit_seconds": self.jit_seconds, "rays": self.rays, "mean_de": self.mean_de,
-                "p99_de": self.p99_de, "flip_mean": self.flip_mean, "rmse": self.rmse,
-                "wall_seconds": self.wall_seconds}
+                "jit_seconds": self.jit_seconds, "rays": self.rays, "camera_rays": self.camera_rays,
+                "mean_de": self.mean_de, "p99_de": self.p99_de, "flip_mean": self.flip_mean, "rmse": self.rmse,
+                "wall_seconds": self.wall_seconds, "antialias": list(self.antialias)}
 
 
 @dataclass
@@ -216,40 +275,48 @@ class Sweep:
         scene = self.scene.with_settings(**settings)
         fx = analyse(scene)
         jit = None
-        if fx.signature not in self.signatures:     # warm up once per specialisation, untimed
+        # adaptive anti-aliasing is a specialisation of its own (its `aa` kernel argument)
+        signature = (fx.signature, settings["aa"])
+        if signature not in self.signatures:     # warm up once per specialisation, untimed
             from tracer.effects import kernel_args
             from tracer.pack import pack
             sources: list = []
             packed = pack(scene, [], sources)
             jit = compile_kernel(scene, packed, fx, kernel_args(scene, packed, fx, sources, []))
-            self.signatures.add(fx.signature)
-        times, image, rays = [], None, 0
+            self.signatures.add(signature)
+        times, image, rays, camera = [], None, 0, 0
         for _ in range(self.repeats):
             r = render(scene, effects=fx)
             times.append(r.stats.trace_seconds)
             if image is None:
-                image, rays = r.image, r.stats.rays
+                image, rays, camera = r.image, r.stats.rays, r.stats.camera_rays
         m = Measurement("whitted", dict(settings), float(stats_mod.median(times)), times, jit, int(rays),
-                        **score(self.reference, image))
+                        **score(self.reference, image), camera_rays=int(camera))
         self.cache[key] = m
         self._report(m)
         return m
 
-    def povray(self, settings: dict) -> Measurement:
-        key = ("povray",) + _key(settings)
+    def povray(self, settings: dict, antialias: tuple | None = None) -> Measurement:
+        """POV-Ray's point; antialias: its anti-aliasing options (None: those matching the settings,
+        `tracer.adaptive.povray_options`: +AM2 for adaptive settings, else -A and the spp supersample)."""
+        from pov_export.povray import render_povray, sample_counts
+        from tracer.adaptive import povray_options
+        scene = self.scene.with_settings(**settings)
+        antialias = tuple(povray_options(scene.settings) if antialias is None else antialias)
+        key = ("povray",) + _key(settings, antialias)
         if key in self.cache:
             return self.cache[key]
-        from pov_export.povray import render_povray
-        scene = self.scene.with_settings(**settings)
-        times, walls, image = [], [], None
+        times, walls, image, camera = [], [], None, None
         for _ in range(self.repeats):
-            r = render_povray(scene)
+            r = render_povray(scene, antialias=antialias)
             times.append(r.trace_seconds if r.trace_seconds is not None else r.wall_seconds)
             walls.append(r.wall_seconds)
             if image is None:
-                image = r.image
+                image, counts = r.image, sample_counts(r.log)
+                camera = None if counts is None else sum(counts)
         m = Measurement("povray", dict(settings), float(stats_mod.median(times)), times, None, None,
-                        **score(self.reference, image), wall_seconds=float(stats_mod.median(walls)))
+                        **score(self.reference, image), wall_seconds=float(stats_mod.median(walls)),
+                        camera_rays=camera, antialias=antialias)
         self.cache[key] = m
         self._report(m)
         return m
@@ -258,7 +325,7 @@ class Sweep:
         self.done += 1
         rays = "" if m.rays is None else f", {m.rays / 1e6:.2f} M rays"
         jit = "" if not m.jit_seconds else f" (+{m.jit_seconds:.2f}s JIT)"
-        self.progress(f"[{self.done}/{self.total}] {m.engine} {settings_label(m.settings)}: "
+        self.progress(f"[{self.done}/{self.total}] {m.engine} {settings_label(m.settings, m.antialias)}: "
                       f"trace {m.trace_seconds:.3f}s{jit}{rays}, mean dE {m.mean_de:.3f}, p99 {m.p99_de:.2f}, "
                       f"FLIP {m.flip_mean:.4f}")
 
@@ -283,7 +350,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
         height: int = 120, repeats: int = 3, target: float | None = None, base: dict | None = None,
         levels: dict | None = None, pov_spp=POV_SPP, camera=None, frame=None, progress=None,
         converged_de: float = CONVERGED_DE, reference_image: np.ndarray | None = None,
-        reference_scale: int = 2) -> Result:
+        reference_scale: int = 2, adaptive: dict | None = None) -> Result:
     """Run the sweep of `scene_path` (see the module docstring) and return its Result.
 
     knobs: the knobs asked for (a knob the scene does not use is skipped with its reason);
@@ -291,6 +358,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     read and checked by `check_reference_file`); base/levels: override BASE/LEVELS entries;
     reference_scale: how far past the top the auto reference goes (2: spp 4x, light and spectral 2x,
     depth + 3; 4: spp 16x, 4x, depth + 5), its convergence check renders the level at half that scale.
+    adaptive: override ADAPTIVE entries (an empty tuple leaves that ladder out).
     """
     from usd_io import load_scene
 
@@ -301,6 +369,7 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     if unknown:
         raise AccuracyError(f"unknown knob {unknown[0]!r}; choose from {', '.join(KNOBS)}")
     base = {**BASE, **(base or {})}
+    adaptive = {k: tuple(v) for k, v in {**ADAPTIVE, **(adaptive or {})}.items()}
     levels = {k: tuple(v) for k, v in {**LEVELS, **(levels or {})}.items()}
     for s in levels["spp"]:
         if int(round(s ** 0.5)) ** 2 != s:
@@ -329,26 +398,29 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
             progress(f"skip {k}: {row['reason']}")
 
     grid = "spp" in swept and "light-samples" in swept
-    pov_points = []
+    pov_points = []    # (series, knob, level, settings, antialias: None = from the settings)
     if pov:
-        pov_points = [("povray spp", "spp", s, {**base, "spp": s}) for s in pov_spp]
+        pov_points = [("povray spp", "spp", s, {**base, "spp": s}, None) for s in pov_spp]
         if "light-samples" in swept:
-            pov_points += [("povray light-samples", "light-samples", n, {**base, "light_samples": n})
+            pov_points += [("povray light-samples", "light-samples", n, {**base, "light_samples": n}, None)
                            for n in levels["light-samples"]]
 
-    plan = []          # (series, knob, level, settings)
+    plan = []          # (series, knob, level, settings, antialias)
     for k in swept:
         f = KNOB_FIELDS[k]
-        plan += [(k, k, v, {**base, f: v}) for v in levels[k]]
+        plan += [(k, k, v, {**base, f: v}, ()) for v in levels[k]]
     if grid:
         plan += [("grid spp x light-samples", "spp x light-samples", f"{s}x{n}",
-                  {**base, "spp": s, "light_samples": n})
+                  {**base, "spp": s, "light_samples": n}, ())
                  for s in levels["spp"] for n in levels["light-samples"]]
+    more_whitted, more_pov = adaptive_plan(base, swept, pov, adaptive)
+    plan += more_whitted
+    pov_points += more_pov
 
     # the reference
     ref_doc = {"kind": "auto" if reference_image is None else "file"}
     sweep = Sweep(scene, None, repeats, progress)
-    sweep.total = len({("whitted",) + _key(p[3]) for p in plan}) + len({_key(p[3]) for p in pov_points})
+    sweep.total = len({_key(p[3]) for p in plan}) + len({_key(p[3], p[4] or ()) for p in pov_points})
     if reference_image is None:
         from tracer.render import render
         ref_s = reference_settings(levels, base, swept, reference_scale)
@@ -377,11 +449,11 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
     sweep.reference = np.asarray(reference_image, np.float64)
 
     rows = []
-    for series, knob, level, s in plan:
+    for series, knob, level, s, _ in plan:
         m = sweep.whitted(s)
         rows.append({"series": series, "knob": knob, "level": level, **m.as_dict()})
-    for series, knob, level, s in pov_points:
-        m = sweep.povray(s)
+    for series, knob, level, s, antialias in pov_points:
+        m = sweep.povray(s, antialias)
         rows.append({"series": series, "knob": knob, "level": level, **m.as_dict()})
 
     uniq = {r["label"]: r for r in rows if r["engine"] == "whitted"}

@@ -3,7 +3,9 @@
 Every file is written atomically (`tracer.atomic`). The plot is matplotlib's (the optional extra
 `plots`, imported only here, when a plot is written; without it the data files are still written and
 the caller is told why there is no plot): mean Delta E 2000 against trace seconds, log-log, one line
-per knob, POV-Ray's points beside Whitted's, the Pareto frontier of Whitted's points in black.
+per series (each knob's uniform levels, Whitted's adaptive ladders, POV-Ray's uniform and adaptive
+points), the Pareto frontier of Whitted's points in black. Documents of schema /1 (no adaptive
+settings) are still read.
 """
 
 from __future__ import annotations
@@ -17,12 +19,20 @@ from pathlib import Path
 from tracer.atomic import write_text_atomic
 
 CSV_COLUMNS = ("engine", "series", "knob", "level", "spp", "max_depth", "light_samples", "spectral_samples",
-               "trace_seconds", "jit_seconds", "rays", "mean_de", "p99_de", "flip_mean", "rmse", "pareto")
+               "aa", "aa_threshold", "aa_depth", "light_adaptive", "antialias", "trace_seconds", "jit_seconds",
+               "rays", "camera_rays", "mean_de", "p99_de", "flip_mean", "rmse", "pareto")
+#: the settings of schema /1 documents, which predate adaptive sampling
+UNIFORM = {"aa": "stratified", "aa_threshold": 0.1, "aa_depth": 3, "light_adaptive": -1}
 
 #: series colours (8-bit sRGB), distinct on white
 COLOURS = {"spp": (31, 119, 180), "max-depth": (44, 160, 44), "light-samples": (255, 127, 14),
            "spectral-samples": (148, 103, 189), "grid spp x light-samples": (170, 170, 170),
-           "povray spp": (214, 39, 40), "povray light-samples": (227, 119, 194)}
+           "povray spp": (214, 39, 40), "povray light-samples": (227, 119, 194),
+           "adaptive aa": (23, 190, 207), "light-adaptive 0": (188, 189, 34), "light-adaptive 1": (140, 86, 75),
+           "povray +AM2": (140, 20, 20), "povray +AM1": (255, 152, 150),
+           "povray light-adaptive 0": (199, 21, 133), "povray light-adaptive 1": (120, 60, 160)}
+#: series whose points are a ladder of two knobs: drawn as a line through them in order of time
+LADDERS = ("adaptive aa", "povray +AM2", "povray +AM1")
 PARETO_COLOUR = (0, 0, 0)
 
 
@@ -66,12 +76,14 @@ def to_csv(doc: dict) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_COLUMNS)
     for p in doc["points"]:
-        s = p["settings"]
+        s = {**UNIFORM, **p["settings"]}
         w.writerow([p["engine"], p["series"], p["knob"], p["level"], s["spp"], s["max_depth"], s["light_samples"],
-                    s["spectral_samples"], f"{p['trace_seconds']:.6g}",
+                    s["spectral_samples"], s["aa"], f"{s['aa_threshold']:g}", s["aa_depth"], s["light_adaptive"],
+                    " ".join(p.get("antialias", [])), f"{p['trace_seconds']:.6g}",
                     "" if p["jit_seconds"] is None else f"{p['jit_seconds']:.4g}",
-                    "" if p["rays"] is None else p["rays"], f"{p['mean_de']:.6g}", f"{p['p99_de']:.6g}",
-                    f"{p['flip_mean']:.6g}", f"{p['rmse']:.6g}", int(bool(p["pareto"]))])
+                    "" if p["rays"] is None else p["rays"],
+                    "" if p.get("camera_rays") is None else p["camera_rays"], f"{p['mean_de']:.6g}",
+                    f"{p['p99_de']:.6g}", f"{p['flip_mean']:.6g}", f"{p['rmse']:.6g}", int(bool(p["pareto"]))])
     return buf.getvalue()
 
 
@@ -131,10 +143,18 @@ def target_line(t: dict) -> str:
     p = t["point"]
     if p is None:
         return f"target mean Delta E <= {t['mean_de']:g}: no measured setting reaches it"
-    s = p["settings"]
-    return (f"target mean Delta E <= {t['mean_de']:g}: cheapest measured setting --spp {s['spp']} --max-depth "
-            f"{s['max_depth']} --light-samples {s['light_samples']} --spectral-samples {s['spectral_samples']} "
+    return (f"target mean Delta E <= {t['mean_de']:g}: cheapest measured setting {render_flags(p['settings'])} "
             f"(trace {p['trace_seconds']:.3f}s, mean dE {p['mean_de']:.3f}, p99 {p['p99_de']:.2f})")
+
+
+def render_flags(settings: dict) -> str:
+    """The `whitted render` options of a point's settings."""
+    s = {**UNIFORM, **settings}
+    aa = (f"--aa adaptive --aa-threshold {s['aa_threshold']:g} --aa-depth {s['aa_depth']}" if s["aa"] == "adaptive"
+          else f"--spp {s['spp']}")
+    light = f" --light-adaptive {s['light_adaptive']}" if s["light_adaptive"] >= 0 else ""
+    return (f"{aa} --max-depth {s['max_depth']} --light-samples {s['light_samples']}{light} "
+            f"--spectral-samples {s['spectral_samples']}")
 
 
 # --------------------------------------------------------------------------- #
@@ -147,17 +167,27 @@ PLOT_SIZE = (9.0, 5.6)          # inches; 100 dpi PNG: 900 x 560 pixels
 
 def plot_series(doc: dict) -> list[dict]:
     """What the figure draws, one entry per series in first-seen order: its name for the legend, colour,
-    engine, whether it is the spp x light-samples grid (markers only), and its (seconds, mean dE) points."""
+    engine, whether it is the spp x light-samples grid (markers only), whether it samples adaptively,
+    and its (seconds, mean dE) points (a ladder's in order of time)."""
     pts = [p for p in doc["points"] if p["trace_seconds"] and p["trace_seconds"] > 0]
     out = []
     for name in dict.fromkeys(p["series"] for p in pts):
         sp = [p for p in pts if p["series"] == name]
+        if name in LADDERS:
+            sp.sort(key=lambda p: p["trace_seconds"])
         pov = sp[0]["engine"] == "povray"
         colour = "#{:02x}{:02x}{:02x}".format(*COLOURS.get(name, (90, 90, 90)))
         out.append({"name": name.replace("povray", "POV-Ray") if pov else name, "povray": pov,
-                    "grid": name.startswith("grid"), "colour": colour,
+                    "grid": name.startswith("grid"), "colour": colour, "adaptive": is_adaptive(sp[0]),
                     "xy": [(p["trace_seconds"], max(p["mean_de"], FLOOR)) for p in sp]})
     return out
+
+
+def is_adaptive(point: dict) -> bool:
+    """Whether a point samples adaptively: adaptive AA, adaptive area lights or POV-Ray's +AM1/+AM2."""
+    s = {**UNIFORM, **point["settings"]}
+    return (s["aa"] == "adaptive" or s["light_adaptive"] >= 0
+            or any(o.startswith("+AM") for o in point.get("antialias", [])))
 
 
 def pareto_points(doc: dict) -> list[tuple[float, float]]:
@@ -168,9 +198,11 @@ def pareto_points(doc: dict) -> list[tuple[float, float]]:
 
 
 def write_plots(doc: dict, png: Path, svg: Path) -> None:
-    """Mean Delta E 2000 against trace seconds, log-log: a line per knob, POV-Ray's points dashed with
-    squares, the spp x light-samples grid as diamonds, Whitted's Pareto frontier as a black staircase,
-    the reference's convergence level dotted. Written as PNG and SVG (atomically)."""
+    """Mean Delta E 2000 against trace seconds, log-log: a line per series, Whitted's uniform knobs solid
+    with circles and its adaptive ladders solid with triangles, POV-Ray's uniform points dashed with
+    squares and its adaptive ones dash-dotted with down triangles, the spp x light-samples grid as
+    diamonds, Whitted's Pareto frontier as a black staircase, the reference's convergence level
+    dotted. Written as PNG and SVG (atomically)."""
     import matplotlib
     matplotlib.use("Agg")   # files only, no display
     from matplotlib.figure import Figure
@@ -181,8 +213,9 @@ def write_plots(doc: dict, png: Path, svg: Path) -> None:
     series = plot_series(doc)
     for s in series:
         xs, ys = zip(*s["xy"])
-        marker = "s" if s["povray"] else "D" if s["grid"] else "o"
-        ax.plot(xs, ys, linestyle="none" if s["grid"] else "--" if s["povray"] else "-", marker=marker,
+        marker = ("v" if s["adaptive"] else "s") if s["povray"] else "D" if s["grid"] else "^" if s["adaptive"] else "o"
+        line = "none" if s["grid"] else ("-." if s["adaptive"] else "--") if s["povray"] else "-"
+        ax.plot(xs, ys, linestyle=line, marker=marker,
                 markersize=4 if s["grid"] else 6, linewidth=2, color=s["colour"], label=s["name"])
     front = pareto_points(doc)
     if front:

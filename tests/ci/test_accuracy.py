@@ -46,7 +46,10 @@ def SphereLight "Light"
 TOP_KEYS = {"schema", "software", "scene", "resolution", "repeats", "base", "levels", "knobs", "reference",
             "points", "pareto", "target", "machine", "seconds", "warnings"}
 POINT_KEYS = {"series", "knob", "level", "engine", "settings", "label", "trace_seconds", "trace_seconds_all",
-              "jit_seconds", "rays", "mean_de", "p99_de", "flip_mean", "rmse", "wall_seconds", "pareto"}
+              "jit_seconds", "rays", "camera_rays", "mean_de", "p99_de", "flip_mean", "rmse", "wall_seconds",
+              "antialias", "pareto"}
+#: small adaptive ladders, so the tests stay quick
+SMALL_ADAPTIVE = {"thresholds": (0.1,), "depths": (1, 2), "am1_r": (3,), "light_levels": (0, 1), "light_sizes": (5,)}
 KNOB_KEYS = {"knob", "used", "swept", "reason", "levels"}
 REFERENCE_KEYS = {"kind", "scale", "settings", "previous_settings", "convergence_mean_de", "convergence_p99_de",
                   "converged", "tolerance_de", "trace_seconds", "previous_trace_seconds", "rays", "seconds"}
@@ -63,7 +66,7 @@ def stage(tmp_path_factory):
 def spp_sweep(stage):
     lines = []
     result = run(stage, knobs=("spp",), width=W, height=H, repeats=1, target=2.0,
-                 levels={"spp": (1, 4, 16, 64)}, progress=lines.append)
+                 levels={"spp": (1, 4, 16, 64)}, progress=lines.append, adaptive=SMALL_ADAPTIVE)
     return result, lines
 
 
@@ -95,7 +98,7 @@ def test_unused_knobs_are_skipped_with_reason(spp_sweep):
     # used but not asked for: held at the base, and said so
     assert knobs["light-samples"]["used"] and not knobs["light-samples"]["swept"]
     assert "not asked for" in knobs["light-samples"]["reason"]
-    assert {p["series"] for p in result.points} == {"spp"}
+    assert {p["series"] for p in result.points} == {"spp", "adaptive aa"}   # no light-adaptive points
     assert any(line.startswith("skip max-depth:") for line in lines)
     assert result.reference["settings"]["light_samples"] == accuracy.BASE["light_samples"]
 
@@ -157,14 +160,15 @@ def test_report_files_and_schema(spp_sweep, tmp_path):
     assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == [
         "accuracy.csv", "accuracy.json", "accuracy.md", "accuracy.png", "accuracy.svg"]
     doc = json.loads(paths["json"].read_text())
-    assert doc["schema"] == "whitted-accuracy/1"
+    assert doc["schema"] == "whitted-accuracy/2"
     assert set(doc) == TOP_KEYS
     assert set(doc["reference"]) == REFERENCE_KEYS
     for k in doc["knobs"]:
         assert set(k) == KNOB_KEYS
     for p in doc["points"]:
         assert set(p) == POINT_KEYS
-        assert set(p["settings"]) == {"spp", "max_depth", "light_samples", "spectral_samples"}
+        assert set(p["settings"]) == {"spp", "max_depth", "light_samples", "spectral_samples", "aa", "aa_threshold",
+                                      "aa_depth", "light_adaptive"}
     assert set(doc["target"]) == {"mean_de", "point"}
     rows = list(csv.reader(paths["csv"].read_text().splitlines()))
     assert tuple(rows[0]) == CSV_COLUMNS and len(rows) == 1 + len(doc["points"])
@@ -178,7 +182,7 @@ def test_report_files_and_schema(spp_sweep, tmp_path):
 
 def test_grid_when_spp_and_light_samples_apply(stage):
     result = run(stage, knobs=("spp", "light-samples"), width=16, height=12, repeats=1,
-                 levels={"spp": (1, 4), "light-samples": (1, 2)})
+                 levels={"spp": (1, 4), "light-samples": (1, 2)}, adaptive=SMALL_ADAPTIVE)
     grid = [p for p in result.points if p["series"].startswith("grid")]
     assert sorted((p["settings"]["spp"], p["settings"]["light_samples"]) for p in grid) == [
         (1, 1), (1, 2), (4, 1), (4, 2)]
@@ -197,17 +201,85 @@ def test_reference_file_checks(tmp_path):
 def test_jit_is_reported_apart_once_per_specialisation(spp_sweep):
     result, _ = spp_sweep
     jits = [p["jit_seconds"] for p in result.points]
-    assert jits[0] is not None and all(j is None for j in jits[1:])   # one kernel for every spp
+    adaptive = [p["settings"]["aa"] == "adaptive" for p in result.points]
+    first = adaptive.index(True)
+    # one kernel for every spp, one more for adaptive anti-aliasing (its own specialisation)
+    assert jits[0] is not None and jits[first] is not None
+    assert all(j is None for i, j in enumerate(jits) if i not in (0, first))
 
 
 @pytest.mark.skipif(__import__("shutil").which("povray") is None, reason="POV-Ray is not installed")
 def test_povray_points_beside_whitted(stage):
     result = run(stage, knobs=("spp", "light-samples"), width=16, height=12, repeats=1, pov=True,
-                 levels={"spp": (1, 4), "light-samples": (1, 2)}, pov_spp=(1, 4))
+                 levels={"spp": (1, 4), "light-samples": (1, 2)}, pov_spp=(1, 4), adaptive=SMALL_ADAPTIVE)
     pov = [p for p in result.points if p["engine"] == "povray"]
-    assert {p["series"] for p in pov} == {"povray spp", "povray light-samples"}
+    assert {p["series"] for p in pov} == {"povray spp", "povray light-samples", "povray +AM2", "povray +AM1",
+                                          "povray light-adaptive 0", "povray light-adaptive 1"}
     assert all(p["rays"] is None and p["trace_seconds"] > 0 and p["mean_de"] >= 0 for p in pov)
     assert not any(p["pareto"] for p in pov)            # the frontier is Whitted's
+    by = {(p["engine"], p["series"], p["level"]): p for p in result.points}
+    am2 = by["povray", "povray +AM2", "T=0.1 D=2"]
+    assert am2["antialias"] == ["+AM2", "+A0.1", "+R3", "-J", "Antialias_Gamma=2.5"]
+    # the same rule: POV-Ray's camera rays (Pixels + Samples) within 10 % of Whitted's
+    assert am2["camera_rays"] == pytest.approx(by["whitted", "adaptive aa", "T=0.1 D=2"]["camera_rays"], rel=0.1)
+    am1 = by["povray", "povray +AM1", "T=0.1 R=3"]
+    assert am1["antialias"][:3] == ["+AM1", "+A0.1", "+R3"] and am1["settings"]["aa"] == "stratified"
+    assert "+AM1 +A0.1 +R3" in am1["label"]
+    assert by["povray", "povray spp", 4]["antialias"] == []          # -A and the 2x supersample
+    assert by["povray", "povray light-adaptive 1", "N=5 L=1"]["settings"]["light_adaptive"] == 1
     # light samples held (not swept): no POV-Ray area-light series either
-    held = run(stage, knobs=("spp",), width=16, height=12, repeats=1, pov=True, levels={"spp": (1,)}, pov_spp=(1,))
+    held = run(stage, knobs=("spp",), width=16, height=12, repeats=1, pov=True, levels={"spp": (1,)}, pov_spp=(1,),
+               adaptive={"thresholds": ()})
     assert {p["series"] for p in held.points if p["engine"] == "povray"} == {"povray spp"}
+
+
+def test_adaptive_aa_points(spp_sweep):
+    result, _ = spp_sweep
+    by = {p["level"]: p for p in result.points if p["series"] == "adaptive aa"}
+    assert sorted(by) == ["T=0.1 D=1", "T=0.1 D=2"]
+    d1, d2 = by["T=0.1 D=1"], by["T=0.1 D=2"]
+    assert d2["settings"] == {**accuracy.BASE, "aa": "adaptive", "aa_threshold": 0.1, "aa_depth": 2}
+    assert "aa=adaptive T=0.1 D=2" in d2["label"] and d2["antialias"] == []
+    assert d2["mean_de"] <= d1["mean_de"] + accuracy.NOISE_DE
+    # depth 2 splits to at most 5 x 5 samples a pixel, and only where corners differ: far fewer camera
+    # rays than the 16 of the uniform 4 x 4 everywhere
+    spp16 = next(p for p in result.points if p["series"] == "spp" and p["settings"]["spp"] == 16)
+    assert W * H < d1["camera_rays"] < d2["camera_rays"] < spp16["camera_rays"] == 16 * W * H
+
+
+def test_light_adaptive_points(stage):
+    result = run(stage, knobs=("light-samples",), width=16, height=12, repeats=1,
+                 levels={"light-samples": (2, 4)}, adaptive=SMALL_ADAPTIVE)
+    by = {p["level"]: p for p in result.points if p["series"].startswith("light-adaptive")}
+    assert sorted(by) == ["N=5 L=0", "N=5 L=1"]
+    assert by["N=5 L=0"]["settings"]["light_samples"] == 5 and by["N=5 L=0"]["settings"]["light_adaptive"] == 0
+    # L forces that many quad-tree levels before the corners may stop it: L = 1 traces more shadow rays
+    assert by["N=5 L=0"]["rays"] < by["N=5 L=1"]["rays"]
+    assert all(p["mean_de"] < 5 for p in by.values())
+    assert not any(p["series"] == "adaptive aa" for p in result.points)     # spp not swept
+
+
+def test_schema_1_documents_still_write(spp_sweep):
+    """A document of schema /1 (settings without the adaptive fields, points without antialias and
+    camera_rays), as docs/accuracy_data held before /2, still makes a CSV, a table and plot series."""
+    from ci.accuracy_report import plot_series, to_csv, to_markdown
+    doc = json.loads(json.dumps(spp_sweep[0].as_dict()))
+    doc["schema"] = "whitted-accuracy/1"
+    doc["points"] = [p for p in doc["points"] if p["settings"]["aa"] == "stratified"]
+    for p in doc["points"]:
+        del p["antialias"], p["camera_rays"]
+        p["settings"] = {k: p["settings"][k] for k in ("spp", "max_depth", "light_samples", "spectral_samples")}
+    rows = list(csv.reader(to_csv(doc).splitlines()))
+    assert len(rows) == 1 + len(doc["points"]) == 5
+    assert rows[1][CSV_COLUMNS.index("aa")] == "stratified" and rows[1][CSV_COLUMNS.index("light_adaptive")] == "-1"
+    assert "| engine | series |" in to_markdown(doc)
+    assert [s["adaptive"] for s in plot_series(doc)] == [False]
+
+
+def test_render_flags_name_the_point():
+    from ci.accuracy_report import render_flags
+    assert render_flags(accuracy.BASE) == "--spp 16 --max-depth 5 --light-samples 4 --spectral-samples 8"
+    s = {**accuracy.BASE, "aa": "adaptive", "aa_threshold": 0.03, "aa_depth": 2, "light_samples": 9,
+         "light_adaptive": 1}
+    assert render_flags(s) == ("--aa adaptive --aa-threshold 0.03 --aa-depth 2 --max-depth 5 --light-samples 9 "
+                               "--light-adaptive 1 --spectral-samples 8")

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from ci.accuracy_report import render_flags
 from tests.ci.test_accuracy import STAGE
 from tracer.image import write_image
 from whitted.cli import EXIT_OK, EXIT_USAGE
@@ -29,12 +30,13 @@ def test_writes_report_and_prints_target(stage, tmp_path, capsys):
     assert {p.name for p in rep.iterdir()} == {"accuracy.json", "accuracy.csv", "accuracy.md", "accuracy.png",
                                                  "accuracy.svg"}
     doc = json.loads((rep / "accuracy.json").read_text())
-    assert doc["schema"] == "whitted-accuracy/1"
-    # every point reaches Delta E 100: the cheapest is the 1-spp point
-    assert "target mean Delta E <= 100: cheapest measured setting --spp 1 " in out
-    assert doc["target"]["point"]["settings"]["spp"] == 1
+    assert doc["schema"] == "whitted-accuracy/2"
+    # every point reaches Delta E 100: the cheapest is the fastest point, named by its render options
+    best = doc["target"]["point"]
+    assert best["trace_seconds"] == min(p["trace_seconds"] for p in doc["points"])
+    assert f"target mean Delta E <= 100: cheapest measured setting {render_flags(best['settings'])} (" in out
     point_lines = [ln for ln in err.splitlines() if ln.startswith("[")]
-    assert len(point_lines) == 6                              # spp 1, 4, 9, 16, 36, 64
+    assert len(point_lines) == 6 + 9       # spp 1, 4, 9, 16, 36, 64 and adaptive AA, 3 thresholds x 3 depths
     assert "skip max-depth: no mirror or glass" in err
 
 
