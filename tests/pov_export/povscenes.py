@@ -106,3 +106,13 @@ def nested_transforms(width=96, height=72):
 REPRESENTATIVE = {"all_shapes": all_shapes, "instanced_mesh": instanced_mesh,
                   "glass_and_mirrors": glass_and_mirrors, "oblique_camera": oblique_camera,
                   "nested_transforms": lambda: nested_transforms()[0]}
+
+
+def floor_ball_cube(b: SceneBuilder) -> SceneBuilder:
+    """A grey floor, a red ball and a grey cube on it (the soft-shadow and adaptive AA scenes' geometry)."""
+    grey = b.material("grey", diffuse=(0.6,) * 3, roughness=0.8)
+    red = b.material("red", diffuse=(0.7, 0.2, 0.1), roughness=0.3)
+    b.box((6.0, 0.5, 6.0), translate((0, -0.5, 0)), grey, name="/floor")
+    b.sphere((-0.8, 0.6, 0.0), 0.6, red, name="/ball")
+    b.box((0.4, 0.4, 0.4), translate((1.0, 0.4, 0.3)), grey, name="/cube")
+    return b

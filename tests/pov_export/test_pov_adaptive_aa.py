@@ -2,24 +2,20 @@
 
 import numpy as np
 import pytest
+from povscenes import floor_ball_cube
 from povtest import needs_povray
 
 from ci.metrics import delta_e_2000
 from pov_export.povray import render_povray, sample_counts
 from tracer.adaptive import povray_options
-from tracer.builder import SceneBuilder, look_at_camera, translate
+from tracer.builder import SceneBuilder, look_at_camera
 from tracer.render import render
 from tracer.scene import AA_ADAPTIVE, Settings
 
 
 def _scene(w=48, h=36, threshold=0.1, depth=2):
     """Edges of every kind the contrast sees: a ball, a box and their shadows on a floor."""
-    b = SceneBuilder()
-    grey = b.material("grey", diffuse=(0.6,) * 3, roughness=0.8)
-    red = b.material("red", diffuse=(0.8, 0.15, 0.1), roughness=0.3)
-    b.box((6.0, 0.5, 6.0), translate((0, -0.5, 0)), grey, name="/floor")
-    b.sphere((-0.7, 0.6, 0.0), 0.6, red, name="/ball")
-    b.box((0.5, 0.5, 0.5), translate((0.9, 0.5, 0.2)), red, name="/cube")
+    b = floor_ball_cube(SceneBuilder())
     b.point_light((-1.0, 4.0, 2.0), (60.0,) * 3, fade_distance=1e-3, name="/Key")
     return b.build(look_at_camera((0, 2.5, 5), (0, 0.4, 0)),
                    Settings(w, h, 16, 1, aa=AA_ADAPTIVE, aa_threshold=threshold, aa_depth=depth))

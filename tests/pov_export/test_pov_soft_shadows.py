@@ -5,23 +5,19 @@ import re
 
 import numpy as np
 import pytest
+from povscenes import floor_ball_cube
 from povtest import needs_povray
 
 from pov_export.lights import light_warnings as export_warnings
 from pov_export.povray import render_povray
 from pov_export.sdl import scene_to_sdl
-from tracer.builder import SceneBuilder, look_at_camera, translate
+from tracer.builder import SceneBuilder, look_at_camera
 from tracer.render import render
 from tracer.scene import Settings
 
 
 def _scene(n=4, w=64, h=48, adaptive=-1):
-    b = SceneBuilder()
-    grey = b.material("grey", diffuse=(0.6,) * 3, roughness=0.8)
-    red = b.material("red", diffuse=(0.7, 0.2, 0.1), roughness=0.3)
-    b.box((6.0, 0.5, 6.0), translate((0, -0.5, 0)), grey, name="/floor")
-    b.sphere((-0.8, 0.6, 0.0), 0.6, red, name="/ball")
-    b.box((0.4, 0.4, 0.4), translate((1.0, 0.4, 0.3)), grey, name="/cube")
+    b = floor_ball_cube(SceneBuilder())
     b.point_light((-0.5, 3.5, 1.0), (30.0,) * 3, radius=0.5, fade_distance=1e-3, name="/Sphere")
     b.rect_light((1.0, 3.0, 0.0), 1.5, 0.6, (4.0,) * 3, u_axis=(0, 0, 1), v_axis=(1, 0, 0),
                  fade_distance=1e-3, name="/Rect")
