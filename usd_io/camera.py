@@ -18,7 +18,7 @@ by the caller) turns it off with `disableDepthOfField` (f_stop becomes 0, noted)
 Choice: a named camera must exist and be a Camera (else `UsdLoadError` listing
 the stage's cameras); with none named, the stage's only camera, else the first
 camera in traversal order (warned), else a default camera framing the stage's
-bounds (warned).
+bounds as usdview's free camera does (warned): `framing_camera`.
 """
 
 from __future__ import annotations
@@ -29,15 +29,17 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdRender
 
 from tracer import scene as S
-from tracer.builder import look_at_camera
 from tracer.camera import conform_aperture
 from usd_io.report import Report, UsdLoadError, stage_file
 from usd_io.values import finite_number
 from usd_io.xforms import Transforms, to_column, to_row
 
 CONFORM_POLICY = "expandAperture"
-DEFAULT_CAMERA_ELEVATION = 20.0  # degrees above the horizon, for the camera that frames the bounds
 DEFAULT_CAMERA_NAME = "<default camera>"
+# usdview's free camera (usdviewq/viewSettingsDataModel.py, freeCamera.py, stageView.py): a 60 degree
+# vertical field of view on a square window, and "frame all" fits the bounds with frameFit 1.1.
+FREE_CAMERA_FOV = 60.0   # degrees, vertical
+FRAME_FIT = 1.1          # the window is this much larger than the bounds' projection
 
 
 def stage_cameras(stage: Usd.Stage) -> list[Usd.Prim]:
@@ -73,9 +75,9 @@ def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, t
             camera = framing_camera(bounds, UsdGeom.GetStageUpAxis(stage), width, height, conform)
         except UsdLoadError as exc:
             raise UsdLoadError(exc.problem, file=stage_file(stage)) from None
-        report.warn(f"no camera in the stage: using a default camera framing the bounds, from "
-                    f"{'-Y' if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else '+Z'} "
-                    f"{DEFAULT_CAMERA_ELEVATION:g} degrees above the horizon")
+        report.warn(f"no camera in the stage: using usdview's free camera framing the bounds (from "
+                    f"{'-Y' if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else '+Z'}, "
+                    f"{FREE_CAMERA_FOV:g} degree field of view, frame fit {FRAME_FIT:g})")
         return camera, None
     return usd_camera(prim, time, transforms, width, height, report, conform, settings), str(prim.GetPath())
 
@@ -133,33 +135,46 @@ def _camera_rotation(prim: Usd.Prim, world: np.ndarray, report: Report) -> np.nd
 
 def framing_camera(bounds: Gf.Range3d, up_axis: str, width: int, height: int,
                    conform: str = CONFORM_POLICY) -> S.Camera:
-    """A camera with the schema's fallback lens that sees the whole bounding sphere of `bounds`.
+    """usdview's free camera after "frame all": the bounds' every corner inside the window shrunk by FRAME_FIT.
 
-    Y-up stages are seen from +Z looking down -Z, Z-up stages from -Y looking
-    down +Y, both raised DEFAULT_CAMERA_ELEVATION degrees toward the up axis.
+    Direction as usdview's (rotations 0): Y-up stages seen from +Z looking down -Z, Z-up stages from -Y
+    looking down +Y (Gf.Camera's Y-up-to-Z-up rotation), aimed at the bounds' centre. Lens: a square
+    window of the schema's fallback aperture with a FREE_CAMERA_FOV vertical field of view (what
+    Gf.Camera.SetPerspectiveFromAspectRatioAndFieldOfView(1, 60, FOVVertical) gives), conformed to the
+    image by `conform`. Distance: the nearest at which every corner of the box projects inside the window
+    scaled by 1/FRAME_FIT (usdview's frameSelection approximates this from the box's largest side and
+    ignores its depth, so a near face can spill out of its view). Empty bounds: the box [-1, 1]^3.
     """
     if bounds.IsEmpty():
-        centre, radius = np.zeros(3), 1.0
+        lo, hi = -np.ones(3), np.ones(3)
     else:
         lo, hi = np.array(bounds.GetMin(), dtype=np.float64), np.array(bounds.GetMax(), dtype=np.float64)
-        with np.errstate(over="ignore", invalid="ignore"):   # bounds near float64's limit: checked below
-            centre = 0.5 * lo + 0.5 * hi
-            radius = 0.5 * float(np.linalg.norm(hi - lo)) or 1.0
-    definition = Usd.SchemaRegistry().FindConcretePrimDefinition("Camera")
+    with np.errstate(over="ignore", invalid="ignore"):   # bounds near float64's limit: checked below
+        centre, half = 0.5 * lo + 0.5 * hi, 0.5 * hi - 0.5 * lo
+    if not np.any(half > 0):
+        half = np.ones(3)                                  # a single point: frame a unit box around it
     unit = Gf.Camera.APERTURE_UNIT
-    focal = definition.GetAttributeFallbackValue("focalLength") * Gf.Camera.FOCAL_LENGTH_UNIT
-    h, v = conform_aperture(definition.GetAttributeFallbackValue("horizontalAperture") * unit,
-                            definition.GetAttributeFallbackValue("verticalAperture") * unit,
-                            width / height, conform)
-    half_angle = math.atan(0.5 * min(h, v) / focal)
-    distance = radius / math.sin(half_angle)
-    if not (np.all(np.isfinite(centre)) and math.isfinite(distance) and np.all(np.isfinite(centre + distance))):
-        raise UsdLoadError(f"no camera in the stage, and its bounds (diagonal {2 * radius:.3g}) are too large "
-                           "for a default camera to frame in double precision: add a camera")
-    e = math.radians(DEFAULT_CAMERA_ELEVATION)
+    side = Usd.SchemaRegistry().FindConcretePrimDefinition("Camera").GetAttributeFallbackValue(
+        "horizontalAperture") * unit
+    focal = 0.5 * side / math.tan(math.radians(0.5 * FREE_CAMERA_FOV))
+    h, v = conform_aperture(side, side, width / height, conform)
     if up_axis == UsdGeom.Tokens.z:
-        up, towards_eye = np.array([0.0, 0.0, 1.0]), np.array([0.0, -math.cos(e), math.sin(e)])
+        up, forward = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
     else:
-        up, towards_eye = np.array([0.0, 1.0, 0.0]), np.array([0.0, math.sin(e), math.cos(e)])
-    return look_at_camera(centre + distance * towards_eye, centre, up, focal_length=focal,
-                          h_aperture=h, v_aperture=v, name=DEFAULT_CAMERA_NAME)
+        up, forward = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0])
+    right = np.cross(forward, up)
+    with np.errstate(over="ignore", invalid="ignore"):
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        fit_h, fit_v = 0.5 * h / (focal * FRAME_FIT), 0.5 * v / (focal * FRAME_FIT)   # tan of the half-angles
+        depth = corners @ forward
+        lateral = np.maximum(np.abs(corners @ right) / fit_h, np.abs(corners @ up) / fit_v)
+        if not lateral.max() > 0:   # a segment along the view axis: frame it as if it were as wide as long
+            lateral[:] = float(half.max()) / min(fit_h, fit_v)
+        distance = float((lateral - depth).max())
+        diagonal = 2 * float(np.linalg.norm(half))
+        eye = centre - distance * forward
+    if not (math.isfinite(distance) and math.isfinite(diagonal) and np.all(np.isfinite(eye))):
+        raise UsdLoadError(f"no camera in the stage, and its bounds (diagonal {diagonal:.3g}) are too "
+                           "large for a default camera to frame in double precision: add a camera")
+    return S.Camera(eye=eye, right=right, up=up, forward=forward, focal_length=focal, h_aperture=h, v_aperture=v,
+                    name=DEFAULT_CAMERA_NAME)

@@ -103,7 +103,7 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     fade = fade_distance(bounds)
     add_lights(found.lights, time, transforms, builder, fade, report)
     if builder.light_count == 0 and not builder.has_environment:   # a dome alone lights the stage
-        add_default_light(scene_camera, builder, fade, report, unsupported_only=bool(found.lights))
+        add_default_light(scene_camera, bounds, builder, fade, report, unsupported_only=bool(found.lights))
     atmosphere = read_fog(render_settings, time, report)
     scene = builder.build(scene_camera, settings, source=source, atmosphere=atmosphere,
                           frame=None if time.IsDefault() else time.GetValue(),

@@ -40,7 +40,8 @@ copied and applied later by `tracer.light_terms`, with the light's size.
 - Other light types are warned once per type and skipped; so are the UsdLux
   features the shading contract does not honour (diffuse/specular multipliers,
   shadow controls, light filters and linking) when a light authors them.
-- No supported light at all: the default distant light of docs/shading.md.
+- No supported light at all: a headlight, as usdview's default camera light: a point at the camera's
+  eye, C = 1 at the bounds' centre (docs/shading.md).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ import os
 from functools import cache
 
 import numpy as np
-from pxr import Usd, UsdGeom, UsdLux
+from pxr import Gf, Usd, UsdGeom, UsdLux
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
@@ -242,14 +243,34 @@ def _shaping(prim: Usd.Prim, time: Usd.TimeCode, report: Report) -> dict:
     return dict(cone_angle=math.radians(cone), cone_softness=min(max(softness, 0.0), 1.0), focus=max(focus, 0.0))
 
 
-def add_default_light(camera: S.Camera, builder: SceneBuilder, fade_distance: float, report: Report,
-                      *, unsupported_only: bool) -> None:
-    """docs/shading.md's light for a stage without lights: E = pi along forward - up + right/2."""
-    direction = camera.forward - camera.up + 0.5 * camera.right
-    builder.distant_light(direction, (math.pi,) * 3, angle=0.0, normalize=False,
-                          fade_distance=fade_distance, name=DEFAULT_LIGHT_NAME)
-    report.warn(f"no {'supported ' if unsupported_only else ''}lights in the stage: using a default distant "
-                "light (irradiance pi) travelling along the camera's forward - up + right/2")
+def add_default_light(camera: S.Camera, bounds: Gf.Range3d, builder: SceneBuilder, fade_distance: float,
+                      report: Report, *, unsupported_only: bool) -> None:
+    """The headlight of a stage without lights: usdview's camera light, a point light at the eye.
+
+    usdview's GL light does not fall off; both renderers' point lights do (docs/shading.md), so its
+    radiance J = pi (fd^2 + D^2) gives C = 1 at D, the distance from the eye to the bounds' centre (at
+    least half the bounds' diagonal, so a camera inside the scene still lights it).
+    """
+    distance = headlight_distance(camera, bounds)
+    power = math.pi * (fade_distance ** 2 + distance ** 2) if distance < 1e150 else math.inf
+    if not math.isfinite(power):
+        raise UsdLoadError(f"no lights in the stage, and the camera is too far from its bounds ({distance:.3g}) "
+                           "for a headlight in double precision: add a light")
+    builder.point_light(camera.eye, (power,) * 3, radius=0.0, normalize=False, treat_as_point=True,
+                        fade_distance=fade_distance, name=DEFAULT_LIGHT_NAME, direction=camera.forward)
+    report.warn(f"no {'supported ' if unsupported_only else ''}lights in the stage: using a headlight "
+                f"(a point light at the camera, as usdview's default lighting; C = 1 at {distance:.4g} "
+                "units, the bounds' centre)")
+
+
+def headlight_distance(camera: S.Camera, bounds: Gf.Range3d) -> float:
+    """Where the headlight gives C = 1: the eye's distance to the bounds' centre, at least half their diagonal
+    (empty bounds: the box [-1, 1]^3, as the default camera frames)."""
+    if bounds.IsEmpty():
+        return max(float(np.linalg.norm(camera.eye)), math.sqrt(3.0))
+    lo, hi = np.array(bounds.GetMin(), dtype=np.float64), np.array(bounds.GetMax(), dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):   # inf for bounds near float64's limit: the caller says so
+        return max(math.hypot(*(camera.eye - 0.5 * lo - 0.5 * hi)), math.hypot(*(0.5 * hi - 0.5 * lo)))
 
 
 def radiance(prim: Usd.Prim, time: Usd.TimeCode) -> np.ndarray:

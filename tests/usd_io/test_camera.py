@@ -145,17 +145,50 @@ def test_camera_path_that_is_not_a_camera_is_an_error(load):
         load('def Sphere "S"\n{\n}\n', camera="/S")
 
 
-@pytest.mark.parametrize("up_axis, towards_eye", [("Y", (0, 0, 1)), ("Z", (0, -1, 0))])
-def test_default_camera_frames_the_bounds(load, up_axis, towards_eye):
-    c = load('def Sphere "S"\n{\n    double radius = 2\n    double3 xformOp:translate = (5, 5, 5)\n'
-             '    uniform token[] xformOpOrder = ["xformOp:translate"]\n}\n',
-             with_camera=False, up_axis=up_axis, width=200, height=100)
+BOX = ('def Cube "C"\n{\n    double size = 2\n    double3 xformOp:translate = (5, 5, 5)\n'
+       '    float3 xformOp:scale = (1.5, 0.5, 3)\n    uniform token[] xformOpOrder = ["xformOp:translate", '
+       '"xformOp:scale"]\n}\n')
+BOX_CORNERS = [(5 + x, 5 + y, 5 + z) for x in (-1.5, 1.5) for y in (-0.5, 0.5) for z in (-3, 3)]
+
+
+@pytest.mark.parametrize("up_axis, forward, up", [("Y", (0, 0, -1), (0, 1, 0)), ("Z", (0, 1, 0), (0, 0, 1))])
+@pytest.mark.parametrize("width, height", [(200, 100), (90, 160)])
+def test_default_camera_frames_the_bounds_as_usdview(load, up_axis, forward, up, width, height):
+    c = load(BOX, with_camera=False, up_axis=up_axis, width=width, height=height)
     cam = c.scene.camera
-    assert c.camera_path is None and any(w.startswith("no camera in the stage") for w in c.warnings)
-    to_eye = cam.eye - (5, 5, 5)
-    assert to_eye @ np.array(towards_eye) > 0.9 * np.linalg.norm(to_eye)  # seen from that side ...
-    assert to_eye @ np.eye(3)["XYZ".index(up_axis)] > 0                 # ... slightly from above
-    # the whole bounding box (extent of the sphere) is inside the image
-    corners = [(5 + x, 5 + y, 5 + z) for x in (-2, 2) for y in (-2, 2) for z in (-2, 2)]
-    for px, py, depth in (project_point(cam, 200, 100, p) for p in corners):
-        assert 0 <= px <= 200 and 0 <= py <= 100 and depth > 0
+    assert c.camera_path is None
+    assert any(w.startswith("no camera in the stage: using usdview's free camera") for w in c.warnings)
+    # usdview's default view (rotations 0): down -Z for Y-up, down +Y for Z-up, aimed at the bounds' centre
+    np.testing.assert_allclose(cam.forward, forward, atol=1e-15)
+    np.testing.assert_allclose(cam.up, up, atol=1e-15)
+    np.testing.assert_allclose(np.cross(cam.eye - (5, 5, 5), forward), 0, atol=1e-12)
+    # the lens: a 60 degree vertical field of view on a square window (Gf.Camera's), expanded to the image
+    gf = Gf.Camera()
+    gf.SetPerspectiveFromAspectRatioAndFieldOfView(1.0, 60.0, Gf.Camera.FOVVertical)
+    narrow = min(cam.h_aperture, cam.v_aperture)
+    assert 2 * np.degrees(np.arctan(0.5 * narrow / cam.focal_length)) == pytest.approx(60.0, abs=1e-12)
+    assert cam.h_aperture / cam.v_aperture == pytest.approx(width / height)
+    assert narrow / cam.focal_length == pytest.approx(gf.verticalAperture / gf.focalLength, rel=1e-6)
+    # every corner of the bounds projects inside the image with the 1.1 frame-fit margin, and one touches it
+    reach = []
+    for px, py, depth in (project_point(cam, width, height, p) for p in BOX_CORNERS):
+        assert depth > 0
+        reach.append(max(abs(px - width / 2) / (width / 2), abs(py - height / 2) / (height / 2)))
+    assert max(reach) == pytest.approx(1 / 1.1, rel=1e-9)
+
+
+def test_default_camera_of_an_empty_stage_frames_the_unit_box(load):
+    c = load("", with_camera=False, width=100, height=100)
+    cam = c.scene.camera
+    reach = [max(abs(px - 50), abs(py - 50)) / 50 for px, py, _ in
+             (project_point(cam, 100, 100, (x, y, z)) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1))]
+    assert max(reach) == pytest.approx(1 / 1.1, rel=1e-9)
+
+
+def test_default_camera_of_a_segment_along_the_view_axis_stays_outside_it(load):
+    c = load('def Cube "C"\n{\n    float3 xformOp:scale = (0, 0, 2)\n'
+             '    uniform token[] xformOpOrder = ["xformOp:scale"]\n}\n', with_camera=False, width=64, height=64)
+    cam = c.scene.camera
+    # the segment (0, 0, -2)..(0, 0, 2) lies on the axis: framed as if it were as wide (4) as long
+    assert cam.eye[2] == pytest.approx(2 / (np.tan(np.radians(30)) / 1.1) + 2)
+    assert all(depth > 0 for _, _, depth in (project_point(cam, 64, 64, (0, 0, z)) for z in (-2, 2)))

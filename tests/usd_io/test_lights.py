@@ -110,15 +110,25 @@ def test_fade_distance_is_a_fraction_of_the_bounds_diagonal(load):
     np.testing.assert_allclose(lights.fade_distance, [1e-4 * 2 * math.sqrt(3)] * 2)
 
 
-def test_no_lights_gives_the_default_distant_light_with_a_warning(load):
+def test_no_lights_gives_a_headlight_at_the_camera_with_a_warning(load):
     c, lights = lights_of(load, "")
     cam = c.scene.camera
-    expected = cam.forward - cam.up + 0.5 * cam.right
-    assert lights.names == ("<default light>",) and lights.kind[0] == S.DISTANT_LIGHT
-    np.testing.assert_allclose(lights.direction[0], expected / np.linalg.norm(expected))
-    np.testing.assert_allclose(lights.radiance[0], (math.pi,) * 3)
-    assert lights.angle[0] == 0
-    assert any(w.startswith("no lights in the stage") for w in c.warnings)
+    assert lights.names == ("<default light>",) and lights.kind[0] == S.POINT_LIGHT
+    np.testing.assert_array_equal(lights.position[0], cam.eye)
+    assert lights.radius[0] == 0 and lights.treat_as_point[0]
+    d = max(float(np.linalg.norm(cam.eye)), math.sqrt(3))     # the box's centre is the origin
+    fd = lights.fade_distance[0]
+    np.testing.assert_allclose(lights.radiance[0], (math.pi * (fd * fd + d * d),) * 3, rtol=1e-12)
+    assert any(w.startswith("no lights in the stage: using a headlight (a point light at the camera")
+               for w in c.warnings)
+
+
+def test_a_camera_inside_the_bounds_sets_the_headlight_by_half_the_diagonal(load):
+    camera = ('def Camera "Inside"\n{\n    double3 xformOp:translate = (0.1, 0, 0)\n'
+              '    uniform token[] xformOpOrder = ["xformOp:translate"]\n}\n')
+    c, lights = lights_of(load, camera, with_camera=False)
+    fd = lights.fade_distance[0]
+    np.testing.assert_allclose(lights.radiance[0], (math.pi * (fd * fd + 3),) * 3, rtol=1e-12)
 
 
 def test_unsupported_light_types_warn_once_per_type(load):
