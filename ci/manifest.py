@@ -15,7 +15,7 @@ CROSS_GATES = ("fail_mean", "fail_solid5", "warn_over10", "warn_flip_mean")
 SELF_GATES = ("fail_mean", "fail_solid5", "fail_over10", "warn_flip_mean")
 TIERS = {"cross": CROSS_GATES, "self": SELF_GATES}
 KNOWN_EFFECTS = {"shadows", "reflection", "refraction", "soft_shadows", "fog", "dispersion",
-                 "depth_of_field", "textures", "environment"}
+                 "depth_of_field", "textures", "environment", "vertex_colours"}
 
 #: The defaults of the issue, used when the manifest has no [defaults] table.
 DEFAULT_SETTINGS = {"width": 320, "height": 240, "spp": 16, "max_depth": 5}

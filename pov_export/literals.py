@@ -137,13 +137,16 @@ def _rows_marking(v: np.ndarray, marked: np.ndarray, per_line: int) -> bytes:
 
 def index_rows(triples, tags=None, per_line: int = 4) -> bytes:
     """(T, 3) integers as ``<a, b, c>, ...`` rows (as `vector_rows`), or with `tags` (T,) each item
-    ``<a, b, c>, k`` (a mesh2 face with its texture index)."""
+    ``<a, b, c>, k`` (a mesh2 face with its texture index), or with `tags` (T, 3) ``<a, b, c>, k0, k1, k2``
+    (a face whose three corners' textures POV-Ray interpolates)."""
     t = np.asarray(triples, dtype=np.int64)
     if tags is None:
         return _rows(t, per_line)
-    flat = np.column_stack([t, np.asarray(tags, dtype=np.int64)]).ravel().tolist()
+    tags = np.asarray(tags, dtype=np.int64).reshape(len(t), -1)
+    flat = np.column_stack([t, tags]).ravel().tolist()
     n = len(t)
-    line = ", ".join(["<%d, %d, %d>, %d"] * per_line)
-    rows = ROW_SEP.decode().join([line] * (n // per_line) + ([", ".join(["<%d, %d, %d>, %d"] * (n % per_line))]
+    item = "<%d, %d, %d>" + ", %d" * tags.shape[1]
+    line = ", ".join([item] * per_line)
+    rows = ROW_SEP.decode().join([line] * (n // per_line) + ([", ".join([item] * (n % per_line))]
                                                              if n % per_line else []))
     return (rows % tuple(flat)).encode()

@@ -19,13 +19,18 @@ meshes with texture coordinates: P is the uv-mapped image (transmit all 1 - opac
 ``diffuse`` = the factor that turns texels into rho (1 - metallic, or 1); any emission goes on
 a layer of its own (P varies, so e/P is no constant).
 
+A mesh with corner colours (`MeshPrototype.corner_colours`, displayColor per vertex or face) gets
+one texture per distinct corner albedo: the material's declaration with P = f c
+(`MaterialRef.coloured`); ``mesh2`` interpolates the three corner textures of each face with the
+hit's barycentrics, and POV-Ray's result is linear in P, so it is the contract's interpolated rho.
+
 A dispersive transparent material's interior adds ``dispersion D dispersion_samples N``
 (docs/shading.md, "Dispersion").
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,7 +38,7 @@ from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
 from pov_export.textures import ExportedTexture, exported_textures
 from tracer.dispersion import DISPERSION_EPSILON
-from tracer.material_terms import MaterialTerms, material_terms
+from tracer.material_terms import MaterialTerms, albedo_factor, material_terms
 from tracer.scene import Scene
 
 
@@ -45,6 +50,17 @@ class MaterialRef:
     interior: str | None     # identifier of the declared interior (transparent materials only)
     ior: float
     uv_texture: str | None = None   # identifier of the image-textured declaration (meshes with uvs)
+    terms: MaterialTerms | None = field(default=None, repr=False, compare=False)   # for `coloured`
+    row: int = -1
+    ambient: bool = False
+    factor: float = 1.0      # `tracer.material_terms.albedo_factor`: a colour in place of diffuseColor -> rho
+
+    def coloured(self, colour) -> tuple[str, bool]:
+        """(SDL, layered): this material's texture with diffuseColor replaced by `colour` (3,) (a vertex
+        colour: rho = factor colour), emission and highlight unchanged; layered when it is two
+        ``texture`` statements (`needs_layers`), which only a declaration can hold."""
+        rho = self.factor * np.asarray(colour, dtype=np.float64)
+        return _texture(self.terms, self.row, self.ambient, rho), needs_layers(self.terms, self.row, rho)
 
     def for_uvs(self, has_uvs: bool) -> str:
         """The texture identifier for a surface with (or without) texture coordinates."""
@@ -62,7 +78,7 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
     ambient = scene.environment is not None   # the dome's ambient term: finish ambient = diffuse
     images = exported_textures(scene)
     mats = scene.materials
-    factor = np.where(mats.use_specular_workflow, 1.0, 1.0 - mats.metallic.clip(0.0, 1.0))
+    factor = albedo_factor(mats)
     blocks, refs = [], []
     for i, source in enumerate(mats.names):
         tex = names.identifier("T", source)
@@ -76,7 +92,7 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
         if interior:
             lines.append(f"#declare {interior} = interior {{ {_interior(scene, terms, i)} }};")
         blocks.append("\n".join(lines))
-        refs.append(MaterialRef(tex, interior, float(terms.ior[i]), uv_tex))
+        refs.append(MaterialRef(tex, interior, float(terms.ior[i]), uv_tex, terms, i, ambient, float(factor[i])))
     return "\n\n".join(blocks), refs
 
 
@@ -90,13 +106,17 @@ def _interior(scene: Scene, terms: MaterialTerms, i: int) -> str:
     return text
 
 
-def needs_layers(terms: MaterialTerms, i: int) -> bool:
-    """True when emission cannot ride on the pigment: some channel emits with rho = 0 (and opacity > 0)."""
-    return bool(terms.opacity[i] > 0 and np.any((terms.emission[i] > 0) & (terms.albedo[i] <= 0)))
+def needs_layers(terms: MaterialTerms, i: int, rho=None) -> bool:
+    """True when emission cannot ride on the pigment: some channel emits with rho = 0 (and opacity > 0).
+    rho: the albedo to use instead of the row's (a vertex colour's)."""
+    rho = terms.albedo[i] if rho is None else rho
+    return bool(terms.opacity[i] > 0 and np.any((terms.emission[i] > 0) & (rho <= 0)))
 
 
-def _texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
-    return _layered_texture(terms, i, ambient) if needs_layers(terms, i) else _single_texture(terms, i, ambient)
+def _texture(terms: MaterialTerms, i: int, ambient: bool = False, rho=None) -> str:
+    if needs_layers(terms, i, rho):
+        return _layered_texture(terms, i, ambient, rho)
+    return _single_texture(terms, i, ambient, rho)
 
 
 def _image_texture(terms: MaterialTerms, i: int, image: ExportedTexture, factor: float, ambient: bool = False) -> str:
@@ -115,14 +135,15 @@ def _image_texture(terms: MaterialTerms, i: int, image: ExportedTexture, factor:
     return f"texture {{ {image.pigment(tb)} {finish} }}\n  {top}"
 
 
-def _single_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
-    rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
+def _single_texture(terms: MaterialTerms, i: int, ambient: bool = False, rho=None) -> str:
+    rho = terms.albedo[i] if rho is None else rho
+    op, e = float(terms.opacity[i]), terms.emission[i]
     emission = np.divide(e, rho, out=np.zeros(3), where=rho > 0) if op > 0 else np.zeros(3)
     finish = _finish(terms, i, diffuse=1.0, highlight_scale=1.0, emission=emission, ambient=ambient)
     return f"texture {{ pigment {{ rgbt {vec([*rho, 1.0 - op])} }} {finish} }}"
 
 
-def _layered_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
+def _layered_texture(terms: MaterialTerms, i: int, ambient: bool = False, rho=None) -> str:
     """Two layers for emission with rho = 0 somewhere (opacity > 0).
 
     Top layer: pigment rgbt <2e, t> with t = 1 - opacity/2, finish emission 1,
@@ -131,7 +152,8 @@ def _layered_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str
     hence its own opacity is (opacity/2)/t; diffuse 2 and specular ks/t restore
     opacity*rho and ks. Its reflection is not scaled by the layer above.
     """
-    rho, op, e = terms.albedo[i], float(terms.opacity[i]), terms.emission[i]
+    rho = terms.albedo[i] if rho is None else rho
+    op, e = float(terms.opacity[i]), terms.emission[i]
     t = 1.0 - 0.5 * op
     top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
     finish = _finish(terms, i, diffuse=2.0, highlight_scale=1.0 / t, emission=np.zeros(3), ambient=ambient)

@@ -2,7 +2,9 @@
 
 Per-corner normals and uvs are written face-varying (3 per triangle, explicit
 ``normal_indices``/``uv_indices``); a prototype with several materials gets a
-``texture_list`` and one texture index per face. Declarations are ASCII pieces of at
+``texture_list`` and one texture index per face; one with corner colours a ``texture_list`` of
+its distinct (material, colour) corners and three texture indices per face, which POV-Ray
+interpolates with the hit's barycentrics (docs/pov_mapping.md). Declarations are ASCII pieces of at
 most CHUNK rows each, formatted a whole array at a time (`pov_export.literals.vector_rows`),
 so a 2 M-triangle mesh streams to the file in seconds.
 """
@@ -59,9 +61,35 @@ def mesh_interior(proto: MeshPrototype, materials: list[MaterialRef]) -> Materia
     return materials[k] if k >= 0 else None
 
 
-def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialRef]) -> Iterator[bytes]:
+def corner_textures(proto: MeshPrototype, materials: list[MaterialRef], has_uvs: bool,
+                    names: NameTable) -> tuple[list[str], list[str], np.ndarray]:
+    """(texture_list entries, declarations they need, (T,3) entry of each corner) for a prototype with
+    corner colours: one texture per distinct (material, colour); a corner whose material has an image
+    texture on a mesh with uvs takes that texture (it wins, as in the kernel)."""
+    material = np.repeat(proto.material, 3)
+    colour = proto.corner_colours.reshape(-1, 3).copy()
+    imaged = np.array([m.uv_texture is not None for m in materials], dtype=bool)[material] & has_uvs
+    colour[imaged] = -1.0
+    keys, inverse = np.unique(np.column_stack([material, colour]), axis=0, return_inverse=True)
+    entries, declarations = [], []
+    for k, key in enumerate(keys):
+        ref = materials[int(key[0])]
+        if key[1] < 0:
+            entries.append(f"texture {{ {ref.for_uvs(True)} }}")
+            continue
+        sdl, layered = ref.coloured(key[1:])
+        if layered:   # two texture statements: only a declared identifier can stand in a texture_list
+            ident = names.identifier("C", f"{proto.name} corner {k}")
+            declarations.append(f"#declare {ident} = {sdl};")
+            sdl = f"texture {{ {ident} }}"
+        entries.append(sdl)
+    return entries, declarations, inverse.reshape(-1, 3)
+
+
+def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialRef],
+                     names: NameTable | None = None) -> Iterator[bytes]:
     """``#declare ident = mesh2 {...}`` as ASCII pieces: per-corner normals and uvs face-varying, one
-    texture per triangle."""
+    texture per triangle, or per corner with corner colours (`names`: for the declarations they need)."""
     t = len(proto.triangles)
     corners = np.arange(3 * t).reshape(t, 3)
     has_uvs = len(proto.corner_uvs) > 0
@@ -79,7 +107,13 @@ def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialR
         parts.append(_vector_block("normal_vectors", proto.corner_normals.reshape(-1, 3)))
     if has_uvs:
         parts.append(_vector_block("uv_vectors", proto.corner_uvs.reshape(-1, 2)))
-    if len(used) > 1:
+    coloured = len(proto.corner_colours) > 0
+    declarations: list[str] = []
+    if coloured:
+        entries, declarations, tags = corner_textures(proto, materials, has_uvs, names or NameTable())
+        parts.append([f"  texture_list {{ {len(entries)},\n    ".encode(), "\n    ".join(entries).encode(), b" }"])
+        parts.append(_index_block("face_indices", proto.triangles, tags))
+    elif len(used) > 1:
         entries = " ".join(f"texture {{ {materials[int(m)].for_uvs(has_uvs)} }}" for m in used)
         parts.append([f"  texture_list {{ {len(used)}, {entries} }}".encode()])
         parts.append(_index_block("face_indices", proto.triangles, np.searchsorted(used, proto.material)))
@@ -94,10 +128,12 @@ def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialR
         # hollow on purpose: a solid around the camera joins every camera ray's interior list,
         # which zeroes POV-Ray's Fresnel at the exit faces of glass (see shapes.shell_around_camera).
         parts.append([f"  inside_vector {vec(INSIDE_VECTOR)}".encode()])
-    if len(used) == 1:
+    if len(used) == 1 and not coloured:
         parts.append([f"  {materials[int(used[0])].object_modifiers(has_uvs)}".encode()])
     elif glass:
         parts.append([f"  interior {{ {glass.interior} }}".encode()])
+    for declaration in declarations:
+        yield declaration.encode() + b"\n"
     yield f"// mesh {comment(proto.name)}\n#declare {ident} = mesh2 {{\n".encode()
     for k, part in enumerate(parts):
         if k:
@@ -119,6 +155,6 @@ def meshes_sdl(scene: Scene, names: NameTable, materials: list[MaterialRef]) -> 
         for n, k in enumerate(used):
             if n:
                 yield b"\n\n"
-            yield from prototype_chunks(m.prototypes[k], idents[k], materials)
+            yield from prototype_chunks(m.prototypes[k], idents[k], materials, names)
 
     return (declarations() if used else None), instances

@@ -128,7 +128,8 @@ class SceneBuilder:
         return self.shape(S.CAPSULE, (radius, half_height), xform, material, name)
 
     # -- meshes -----------------------------------------------------------
-    def prototype(self, points, triangles, material=0, corner_normals=None, corner_uvs=None, name="") -> int:
+    def prototype(self, points, triangles, material=0, corner_normals=None, corner_uvs=None, name="",
+                  corner_colours=None) -> int:
         """Add a mesh prototype; `material` is one index or one per triangle."""
         tri = np.asarray(triangles, dtype=np.int32).reshape(-1, 3)
         mat = np.broadcast_to(np.asarray(material, dtype=np.int32), (len(tri),))
@@ -136,7 +137,7 @@ class SceneBuilder:
             points=np.asarray(points, dtype=np.float64).reshape(-1, 3), triangles=tri,
             corner_normals=np.zeros((0, 3, 3)) if corner_normals is None else corner_normals,
             corner_uvs=np.zeros((0, 3, 2)) if corner_uvs is None else corner_uvs,
-            material=mat, name=name or f"mesh{len(self._prototypes)}"))
+            material=mat, name=name or f"mesh{len(self._prototypes)}", corner_colours=corner_colours))
         return len(self._prototypes) - 1
 
     def instance(self, prototype: int, xform=None, name="") -> int:

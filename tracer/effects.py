@@ -18,6 +18,7 @@ from tracer.material_terms import material_terms
 from tracer.scene import ORTHOGRAPHIC, Scene
 from tracer.soft_shadows import has_area_lights, kernel_soft_shadows
 from tracer.textures import kernel_textures, used_textures
+from tracer.vertex_colours import has_vertex_colours, kernel_vertex_colours
 
 
 #: The kernel's effect arguments, in the order `tracer.kernel.render_tiles` takes them after `cm`.
@@ -25,7 +26,7 @@ from tracer.textures import kernel_textures, used_textures
 #: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
 #: and each combination is one specialisation in the on-disk cache.
 KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field",
-               "soft_shadows", "dispersion")
+               "soft_shadows", "dispersion", "vertex_colours")
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,7 @@ class Effects:
     depth_of_field: bool = False   # thin-lens camera (tracer.depth_of_field)
     soft_shadows: bool = False  # area lights sampled N x N (tracer.soft_shadows)
     dispersion: bool = False   # white light splits into bands at dispersive glass (tracer.dispersion)
+    vertex_colours: bool = False   # displayColor per vertex or face on meshes (tracer.vertex_colours)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -82,6 +84,7 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
                if dof else f"orthographic camera {cam.name}" if dof_requested(cam)
                else "fStop or focusDistance is 0: pinhole camera")
     n_tex = len(used_textures(scene))
+    colours = has_vertex_colours(scene)
     fog = scene.atmosphere is not None
     env = scene.environment
     environment = env is not None
@@ -107,17 +110,19 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
         ("dispersion", dispersion,
          f"glass with dispersion != 1: {scene.settings.spectral_samples} spectral samples" if dispersion else
          "--max-depth 0" if dispersive else "no transparent material with dispersion != 1"),
+        ("vertex_colours", colours, "meshes with displayColor per vertex or face" if colours else
+         "no mesh with displayColor per vertex or face"),
     ]
     if force_all:
         reasons = [(name, True, why if on else f"forced on (--effects all); {why}")
                    for name, on, why in reasons]
         return Effects(shadows=True, reflection=True, refraction=True, fog=True, environment=True, textures=True,
-                       depth_of_field=True, soft_shadows=True, dispersion=True,
+                       depth_of_field=True, soft_shadows=True, dispersion=True, vertex_colours=True,
                        depth=scene.settings.max_depth, reasons=tuple(reasons), forced=True)
     return Effects(shadows=shadows, reflection=mirror or transparent, refraction=transparent, fog=fog,
                    environment=environment, textures=n_tex > 0,
                    depth_of_field=dof, soft_shadows=soft, dispersion=dispersion,
-                   depth=depth, reasons=tuple(reasons))
+                   vertex_colours=colours, depth=depth, reasons=tuple(reasons))
 
 
 def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: list | None = None) -> tuple:
@@ -132,7 +137,8 @@ def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: 
             kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None,
             kernel_soft_shadows(scene, packed, force=effects.forced, warnings=warnings) if effects.soft_shadows
             else None,
-            kernel_dispersion(scene, packed, force=effects.forced) if effects.dispersion else None)
+            kernel_dispersion(scene, packed, force=effects.forced) if effects.dispersion else None,
+            kernel_vertex_colours(scene, packed, effects.forced, sources) if effects.vertex_colours else None)
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

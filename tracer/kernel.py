@@ -65,7 +65,7 @@ TILE = 16
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env,
-                 textures, soft_shadows, spectral, cm, ms, log):
+                 textures, soft_shadows, spectral, cm, ms, log, colours):
     """Radiance (r, g, b) along one camera ray: the whole Whitted tree.
 
     G, mats, lights: `tracer.records`; st: `tracer.raystack.new_ray_stack` scratch; counters: the
@@ -124,7 +124,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
             nx, ny, nz = -nx, -ny, -nz
         is_mesh = int(G.inst[obj, I_KIND]) == MESH_OBJECT
         lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
-                                         err, stack, lgrid, shadows, soft_shadows, env, textures,
+                                         err, stack, lgrid, shadows, soft_shadows, env, textures, colours,
                                          part if is_mesh else -1, b1, b2)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
@@ -166,15 +166,16 @@ def tile_count(width, row0, row1):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
-                 width, height, n_sub, max_depth, row0, row1, tile0, tile1, image, split, counters, stop):
+def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
+                 colours, aa, width, height, n_sub, max_depth, row0, row1, tile0, tile1, image, split, counters,
+                 stop):
     """Render tiles [tile0, tile1) of rows [row0, row1) into image (H, W, 3) float64; counters
     (tiles, N_COUNTERS) int64, one row per tile (`tile_count`), so no two threads share a row.
     stop (1,) int64: read before every pixel; non-zero returns at once (a cancelled render, whose
     image is then incomplete: `tracer.render.run_kernel` raises).
 
     G, mats, lights, cam: the records (`tracer.records`); cm: the camera rays' media
-    (`tracer.pack.CameraMedia`); shadows ... spectral: the effect arguments in
+    (`tracer.pack.CameraMedia`); shadows ... colours: the effect arguments in
     `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in). aa: None
     (stratified, n_sub x n_sub samples a pixel) or `tracer.adaptive.AdaptiveAA` (`adaptive_tile`),
     which writes the samples each pixel's splits traced into split (H, W) int32. Releases the
@@ -199,7 +200,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
     quads = np.empty((3 * MAX_AA_DEPTH + 4, 4), dtype=np.int64)
     G, mats, lights, cam, cm = borrowed(G), borrowed(mats), borrowed(lights), borrowed(cam), borrowed(cm)
     fog, env, textures, lens = borrowed(fog), borrowed(env), borrowed(textures), borrowed(lens)
-    soft_shadows, spectral = borrowed(soft_shadows), borrowed(spectral)
+    soft_shadows, spectral, colours = borrowed(soft_shadows), borrowed(spectral), borrowed(colours)
     # counted into this call's own padded row, copied out per tile: the tiles' rows of `counters`
     # are adjacent, and two threads incrementing one cache line per ray ran slower than one thread
     cnt_owner = np.zeros(64, dtype=np.int64)
@@ -214,7 +215,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
         if aa is not None:
             if not adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
                                  soft_shadows, spectral, aa, width, height, max_depth, tx * TILE, row0 + ty * TILE,
-                                 x_end, y_end, image, split, st, cnt, corners, buf, quads, stop):
+                                 x_end, y_end, image, split, st, cnt, corners, buf, quads, stop, colours):
                 return
             for c in range(N_COUNTERS):
                 counters[k, c] = cnt[c]
@@ -224,7 +225,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
                 if stop[0] != 0:
                     return
                 r, g, b = render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
-                                       soft_shadows, spectral, width, height, n_sub, max_depth, x, y, st, cnt)
+                                       soft_shadows, spectral, width, height, n_sub, max_depth, x, y, st, cnt, colours)
                 image[y, x, 0] = r
                 image[y, x, 1] = g
                 image[y, x, 2] = b
@@ -235,7 +236,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
-                  width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, stop):
+                  width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, stop, colours):
     """Pixels [x0, x1) x [y0, y1) by adaptive anti-aliasing (`tracer.adaptive`, POV-Ray's +AM2):
     the tile's pixel corners, then each pixel split where its corners differ. split[y, x]: the
     samples pixel (x, y) traced beyond its corners. corners, buf, quads: scratch (`render_tiles`).
@@ -250,7 +251,7 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
         for x in range(x0, x1 + 1):
             _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows,
                             spectral, width, height, max_depth, x * S, y * S, depth, st, cnt, corners,
-                            (y - y0) * cw + (x - x0))
+                            (y - y0) * cw + (x - x0), colours)
     for y in range(y0, y1):
         for x in range(x0, x1):
             if stop[0] != 0:
@@ -288,7 +289,7 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
                         if buf[p, 3] == 0.0:
                             _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
                                             soft_shadows, spectral, width, height, max_depth, x * S + ix, y * S + iy,
-                                            depth, st, cnt, buf, p)
+                                            depth, st, cnt, buf, p, colours)
                             traced += 1
                     for q in range(4):
                         quads[qp, 0] = bx + (q & 1) * h
@@ -310,7 +311,7 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
-                    width, height, max_depth, lx, ly, depth, st, cnt, out, row):
+                    width, height, max_depth, lx, ly, depth, st, cnt, out, row, colours):
     """The sample at lattice point (lx, ly), in steps of 2^-depth pixels from the image's top-left
     corner, into out[row]: linear r, g, b, traced flag 1, encoded r, g, b (`tracer.adaptive`).
     A NaN or infinite sample counts as black (and is counted). The lens sample hangs on the point's
@@ -326,7 +327,7 @@ def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, tex
     ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, cam[5, 2] > 0.5, fx, fy, 0, 1, lu0, lv0, 0)
     cnt[C_CAMERA] += 1
     r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog, env,
-                           textures, soft_shadows, spectral, cm, 0, None)
+                           textures, soft_shadows, spectral, cm, 0, None, colours)
     if not (math.isfinite(r) and math.isfinite(g) and math.isfinite(b)):
         cnt[C_NONFINITE] += 1
         r = g = b = 0.0
@@ -336,7 +337,7 @@ def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, tex
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
-                 width, height, n_sub, max_depth, x, y, st, cnt):
+                 width, height, n_sub, max_depth, x, y, st, cnt, colours):
     """Pixel (x, y): the box-filtered mean of its n_sub x n_sub stratified camera samples (NaN or
     infinite samples are dropped and counted)."""
     ortho = cam[5, 2] > 0.5
@@ -360,7 +361,7 @@ def render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
             ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
             cnt[C_CAMERA] += 1
             r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction,
-                                   fog, env, textures, soft_shadows, spectral, cm, ms, None)
+                                   fog, env, textures, soft_shadows, spectral, cm, ms, None, colours)
             if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
                 ar += r
                 ag += g
@@ -401,7 +402,7 @@ def camera_ray(cam, lens, ortho, x0, y0, k, n_samples, lu0, lv0, lshift):
 
 
 def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None, textures=None,
-              soft_shadows=None, spectral=None):
+              soft_shadows=None, spectral=None, colours=None):
     """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
@@ -425,6 +426,6 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0], n_grid)
     R = kernel_records(P)
     rgb = trace_sample(R.geometry, R.mats, R.lights, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters,
-                       True, True, fog, env, textures, soft_shadows, spectral, cm, 0, log)
+                       True, True, fog, env, textures, soft_shadows, spectral, cm, 0, log, colours)
     n = int(np.sum(~np.isnan(log[:, 0])))
     return np.array(rgb), log[:n], counters

@@ -55,6 +55,12 @@ def gloss_weight(roughness: np.ndarray) -> np.ndarray:
     return np.clip(1.0 - 2.0 * np.asarray(roughness, dtype=np.float64), 0.0, 1.0)
 
 
+def albedo_factor(materials: Materials) -> np.ndarray:
+    """(M,) f, what turns a colour that replaces diffuseColor (a texel, a vertex colour) into rho:
+    1 - metallic in the metallic workflow, 1 in the specular workflow."""
+    return np.where(materials.use_specular_workflow, 1.0, 1.0 - materials.metallic.clip(0.0, 1.0))
+
+
 def material_terms(materials: Materials) -> MaterialTerms:
     """Derive the shading coefficients of every material (docs/shading.md, section Materials)."""
     m = materials.metallic.clip(0.0, 1.0)[:, None]

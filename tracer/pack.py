@@ -58,6 +58,31 @@ def degenerate_triangles(v: np.ndarray) -> np.ndarray:
     return zero_area(v)
 
 
+def per_packed_triangle(scene: Scene, packed: Packed, sources: list | None, data, shape: tuple):
+    """Per-triangle data of the prototypes in packed (BVH) order: (values (T, *shape) float64, has (T,) uint8).
+
+    data(proto, src) gives prototype `proto`'s values for its triangles `src`, or None when it has
+    none (zeros, has 0). sources: what `pack(..., sources=...)` recorded (recomputed if None). An empty
+    scene gets one zero row, so the kernel's arrays are never empty.
+    """
+    if sources is None:
+        sources = []
+        pack(scene, None, sources)
+    parts, has = [], []
+    for proto, src in zip(scene.meshes.prototypes, sources):
+        values = data(proto, src)
+        parts.append(np.zeros((len(src), *shape)) if values is None else values)
+        has.append(np.full(len(src), values is not None, dtype=np.uint8))
+    n_tri = len(packed.tri_v)
+    out = np.concatenate(parts) if parts else np.zeros((0, *shape))
+    flags = np.concatenate(has) if has else np.zeros(0, dtype=np.uint8)
+    if len(out) != n_tri:
+        raise ValueError(f"{len(out)} triangles of per-triangle data for {n_tri} packed triangles (stale sources?)")
+    if n_tri == 0:
+        out, flags = np.zeros((1, *shape)), np.zeros(1, dtype=np.uint8)
+    return np.ascontiguousarray(out, dtype=np.float64), np.ascontiguousarray(flags)
+
+
 def pack(scene: Scene, warnings: list | None = None, sources: list | None = None) -> Packed:
     """The kernel's arrays for `scene`. Degenerate triangles are dropped (the BVH never sees them);
     if `warnings` is a list, one message per mesh that lost triangles is appended to it.

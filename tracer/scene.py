@@ -280,7 +280,9 @@ class MeshPrototype:
     """One triangle mesh in its own object space, stored once however often it is instanced.
 
     corner_normals (T,3,3) are per-triangle-corner shading normals, or shape (0,3,3)
-    for a faceted mesh; corner_uvs (T,3,2) likewise, or (0,3,2).
+    for a faceted mesh; corner_uvs (T,3,2) likewise, or (0,3,2). corner_colours (T,3,3), or
+    (0,3,3), replace every triangle's diffuseColor with the colour interpolated from its corners
+    (displayColor per vertex or face; docs/shading.md, "Vertex colours"); finite, >= 0.
     """
 
     points: np.ndarray          # (V,3)
@@ -289,6 +291,7 @@ class MeshPrototype:
     corner_uvs: np.ndarray      # (T,3,2) or (0,3,2)
     material: np.ndarray        # (T,) int32
     name: str = ""
+    corner_colours: np.ndarray = None   # (T,3,3) or (0,3,3); None: (0,3,3)
 
     def __post_init__(self):
         object.__setattr__(self, "points", _frozen(f"mesh {self.name}: points", self.points, np.float64, (None, 3)))
@@ -304,6 +307,11 @@ class MeshPrototype:
         object.__setattr__(self, "corner_uvs", _frozen(
             f"mesh {self.name}: corner_uvs", cu, np.float64, (t if cu.size else 0, 3, 2)))
         object.__setattr__(self, "material", _frozen(f"mesh {self.name}: material", self.material, np.int32, (t,)))
+        cc = np.zeros((0, 3, 3)) if self.corner_colours is None else np.asarray(self.corner_colours)
+        object.__setattr__(self, "corner_colours", _frozen(
+            f"mesh {self.name}: corner_colours", cc, np.float64, (t if cc.size else 0, 3, 3)))
+        if np.any(self.corner_colours < 0):
+            raise SceneError(f"mesh {self.name}: corner_colours has negative channels")
 
     @property
     def smooth(self) -> bool:

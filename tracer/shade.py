@@ -267,7 +267,7 @@ def quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, 
 
 @njit(**JIT)
 def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, lgrid, shadows,
-                  soft_shadows, env, textures, tri, b1, b2):
+                  soft_shadows, env, textures, colours, tri, b1, b2):
     """Emission + diffuse + highlight at a hit, lights and shadows included.
 
     n is the shading normal and g the geometric normal, both facing the viewer;
@@ -278,7 +278,8 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
     unshadowed ambient term rho * Lbar joins the diffuse sum (so it is weighted by opacity, as
     POV-Ray's ambient is by 1 - transmit). textures: None, or `tracer.textures.TextureData`, with
     the hit's packed triangle `tri` (-1 for an analytic shape) and barycentrics (b1, b2) to look
-    the albedo up. Returns (r, g, b, shadow rays traced).
+    the albedo up. colours: None, or `tracer.vertex_colours.VertexColours`: the albedo interpolated
+    from the triangle's corners (before the texture, which wins). Returns (r, g, b, shadow rays traced).
     """
     opacity = mats[mat, M_OPACITY]
     dr = mats[mat, M_EMISSION + 0]
@@ -287,6 +288,13 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
     ks = mats[mat, M_KS]
     n_exp = mats[mat, M_EXP]
     ar, ag, ab = mats[mat, M_ALBEDO + 0], mats[mat, M_ALBEDO + 1], mats[mat, M_ALBEDO + 2]
+    if colours is not None:
+        if tri >= 0 and colours.has[tri] != 0:
+            c = colours.rho[tri]
+            b0 = 1.0 - b1 - b2
+            ar = b0 * c[0, 0] + b1 * c[1, 0] + b2 * c[2, 0]
+            ag = b0 * c[0, 1] + b1 * c[1, 1] + b2 * c[2, 1]
+            ab = b0 * c[0, 2] + b1 * c[1, 2] + b2 * c[2, 2]
     if textures is not None:
         ar, ag, ab = textured_albedo(textures, mat, tri, b1, b2, ar, ag, ab)
     spec_r = 0.0

@@ -12,6 +12,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from tracer.material_terms import albedo_factor
 from tracer.scene import Scene
 
 #: pixels (P,3) all textures' texels (scale, bias, clip applied), row-major from the top row;
@@ -49,10 +50,7 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
     used = used_textures(scene)
     if len(used) == 0 and not force:
         return None
-    if sources is None:
-        from tracer.pack import pack
-        sources = []
-        pack(scene, None, sources)
+    from tracer.pack import per_packed_triangle
     tx = scene.textures
     n_mat = len(scene.materials)
     m_tex = np.full(n_mat, -1, dtype=np.int32)
@@ -60,8 +58,7 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
     for i, k in enumerate(scene.materials.diffuse_texture):
         if int(k) in remap:
             m_tex[i] = remap[int(k)]
-    metallic = scene.materials.metallic.clip(0.0, 1.0)
-    m_factor = np.where(scene.materials.use_specular_workflow, 1.0, 1.0 - metallic)
+    m_factor = albedo_factor(scene.materials)
     parts, off, width, height, wrap, border = [], [], [], [], [], []
     start = 0
     for k in used:
@@ -75,21 +72,9 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
     if not parts:   # force: one black texel nobody samples
         parts, off, width, height, wrap, border = [np.zeros((1, 3))], [0], [1], [1], [(0, 0)], [np.zeros(3)]
     # per packed triangle: its prototype's corner uvs, in the BVH's order
-    uv_parts, has_parts = [], []
-    for proto, src in zip(scene.meshes.prototypes, sources):
-        if len(proto.corner_uvs):
-            uv_parts.append(proto.corner_uvs[src])
-            has_parts.append(np.ones(len(src), dtype=np.uint8))
-        else:
-            uv_parts.append(np.zeros((len(src), 3, 2)))
-            has_parts.append(np.zeros(len(src), dtype=np.uint8))
-    n_tri = len(packed.tri_v)
-    tri_uv = np.concatenate(uv_parts) if uv_parts else np.zeros((0, 3, 2))
-    tri_has = np.concatenate(has_parts) if has_parts else np.zeros(0, dtype=np.uint8)
-    if len(tri_uv) != n_tri:
-        raise ValueError(f"textures: {len(tri_uv)} triangle uvs for {n_tri} packed triangles (stale sources?)")
-    if n_tri == 0:
-        tri_uv, tri_has = np.zeros((1, 3, 2)), np.zeros(1, dtype=np.uint8)
+    tri_uv, tri_has = per_packed_triangle(scene, packed, sources,
+                                          lambda proto, src: proto.corner_uvs[src] if len(proto.corner_uvs) else None,
+                                          (3, 2))
     return TextureData(
         pixels=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
         off=np.array(off, dtype=np.int64), width=np.array(width, dtype=np.int64),

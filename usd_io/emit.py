@@ -7,6 +7,10 @@ the prim's path in the prototype) and the instances of a PointInstancer
 prototype all share a single MeshPrototype. PointInstancers nest: a prototype
 may hold instancers of its own, whose placements compose with the outer ones.
 
+A mesh drawn with a displayColor that varies over it (`MaterialTable.wants_corner_colours`) gets
+it per triangle corner (`TriMesh.corner_colours`), unless GeomSubsets bind other materials to
+some of its faces (then the mean, warned); negative channels are clamped to 0 (warned).
+
 Names: a prim drawn in place is named by its path; an instance of a
 PointInstancer prototype by "<instancer>[<instance number>]:<prim path>".
 """
@@ -34,7 +38,7 @@ class GeometryEmitter:
                  time: Usd.TimeCode, report: Report, levels: SubdivLevels | None = None):
         self._builder, self._materials, self._transforms = builder, materials, transforms
         self._time, self._report, self._levels = time, report, levels
-        self._meshes: dict[tuple, geometry.TriMesh | None] = {}  # (source path, uv primvar) -> triangles
+        self._meshes: dict[tuple, geometry.TriMesh | None] = {}  # (source, uv primvar, colours) -> triangles
         self._prototypes: dict[tuple, int] = {}                # (source path, materials) -> prototype
 
     def add(self, found: Found, placements: np.ndarray = IN_PLACE[0], prefixes: tuple = IN_PLACE[1],
@@ -88,25 +92,42 @@ class GeometryEmitter:
         if len(uv_names) > 1:
             self._report.note(f"textures read different primvars {uv_names}: primvars:{uv_name} is used for "
                               "all", str(prim.GetPath()))
-        if (source, uv_name) not in self._meshes:
+        colours = self._corner_colours_apply(prim, rows)
+        key = (source, uv_name, colours)
+        if key not in self._meshes:
             if prim.GetTypeName() == "Mesh":
                 level = self._levels.for_copies(str(prim.GetPath()), worlds) if self._levels else 0
-                self._meshes[(source, uv_name)] = geometry.mesh(prim, self._time, self._report, uv_name, level)
+                self._meshes[key] = geometry.mesh(prim, self._time, self._report, uv_name, level, colours)
             else:
-                self._meshes[(source, uv_name)] = geometry.plane(prim, self._time, self._report)
-        tri = self._meshes[(source, uv_name)]
+                self._meshes[key] = geometry.plane(prim, self._time, self._report)
+        tri = self._meshes[key]
         if tri is None:
             return None
         if uv_names and len(tri.corner_uvs) == 0:
             self._report.note(f"textured material on a mesh without usable primvars:{uv_name}: drawn with the "
                               "texture's fallback colour", str(prim.GetPath()))
         material = rows[tri.faces]
-        key = (source, material.tobytes())
+        key = (source, material.tobytes(), colours)
         if key not in self._prototypes:
             self._prototypes[key] = self._builder.prototype(
                 tri.points, tri.triangles, material, corner_normals=tri.corner_normals,
-                corner_uvs=tri.corner_uvs, name=source)
+                corner_uvs=tri.corner_uvs, name=source, corner_colours=self._clamped(tri.corner_colours, prim))
         return self._prototypes[key]
+
+    def _corner_colours_apply(self, prim: Usd.Prim, rows: np.ndarray) -> bool:
+        """Whether the mesh takes its varying displayColor per corner: every face draws the display row."""
+        if not self._materials.wants_corner_colours(prim):
+            return False
+        if np.all(rows == rows[0]):
+            return True
+        self._report.note("primvars:displayColor varies over the prim, but GeomSubsets bind other materials to "
+                          "some faces (drawn with its mean)", str(prim.GetPath()))
+        return False
+
+    def _clamped(self, colours: np.ndarray, prim: Usd.Prim) -> np.ndarray:
+        if np.any(colours < 0):
+            self._report.note("primvars:displayColor has negative channels: clamped to 0", str(prim.GetPath()))
+        return np.maximum(colours, 0.0)
 
     def _drawable(self, xform: np.ndarray, path: str) -> bool:
         if invertible(xform):

@@ -14,7 +14,10 @@ faces with fewer than 3 vertices are skipped, zero-area triangles dropped, each
 with a count in one warning per mesh. Normals: `primvars:normals` wins over
 `normals`; any interpolation becomes per-triangle-corner normals; none authored
 means faceted. The texture-coordinate primvar (`primvars:st`, or the varname the
-mesh's textures read) becomes per-corner uvs, any interpolation, indexed or not. Subdivision surfaces
+mesh's textures read) becomes per-corner uvs, any interpolation, indexed or not; so does
+primvars:displayColor when the caller asks for corner colours (a mesh drawn with its display colour,
+varying over it), and a colour array whose size does not fit its interpolation is warned once and
+left to the caller (the mean colour). Subdivision surfaces
 (subdivisionScheme other than none) are refined by `usd_io.subdiv` and drawn with its smooth normals
 (authored normals ignored, as usdview does). An attribute of a type UsdGeom does not allow skips the mesh
 (`usd_io.valuetypes`).
@@ -22,7 +25,7 @@ mesh's textures read) becomes per-corner uvs, any interpolation, indexed or not.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -55,6 +58,13 @@ class TriMesh:
     face_count: int
     corner_normals: np.ndarray  # (T,3,3) or (0,3,3) when faceted
     corner_uvs: np.ndarray      # (T,3,2) or (0,3,2)
+    corner_colours: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)))   # (T,3,3) or (0,3,3)
+
+
+#: What a per-corner primvar holds, by name: (components, what the warnings call it, what is done without it).
+_UV = (2, "float2", "ignored")
+_COLOUR = (3, "colour", "the prim is drawn with its mean colour")
+DISPLAY_COLOR = "displayColor"
 
 
 def _axis_frame(axis: str) -> np.ndarray:
@@ -148,9 +158,10 @@ def face_count(prim: Usd.Prim, time: Usd.TimeCode) -> int:
 
 
 def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report, uv_name: str = "st",
-         subdiv_level: int | Callable[[np.ndarray, int], int] = 0) -> TriMesh | None:
+         subdiv_level: int | Callable[[np.ndarray, int], int] = 0, colours: bool = False) -> TriMesh | None:
     """A UsdGeom.Mesh as triangles with per-corner normals and uvs (from primvars:<uv_name>),
     or None if nothing drawable is left (or an attribute has a type UsdGeom does not allow).
+    colours: also per-corner primvars:displayColor (`TriMesh.corner_colours`; empty when unusable).
 
     subdiv_level: how often a subdivision surface is refined, or a function of its
     (points, face count) giving it (`usd_io.subdiv_level`).
@@ -182,7 +193,7 @@ def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report, uv_name: str = "st"
             report.note("loop subdivision needs triangles: drawn as the control cage", path)
         else:
             level = subdiv_level(points, int(np.sum(counts >= 3))) if callable(subdiv_level) else subdiv_level
-            return _subdivided(prim, time, report, points, counts, indices, uv_name, scheme, level)
+            return _subdivided(prim, time, report, points, counts, indices, uv_name, scheme, level, colours)
     holes = _array(m.GetHoleIndicesAttr().Get(time), np.int64)
     keep = counts >= 3
     keep[holes[(holes >= 0) & (holes < len(counts))]] = False
@@ -190,12 +201,14 @@ def mesh(prim: Usd.Prim, time: Usd.TimeCode, report: Report, uv_name: str = "st"
     where = _finish(path, points, indices, corners, faces, len(counts), report)
     if where is None:
         return None
-    return TriMesh(points, where.triangles, where.faces, len(counts),
-                   _normals(prim, m, time, where, report), _uvs(prim, time, where, report, uv_name))
+    return TriMesh(points, where.triangles, where.faces, len(counts), _normals(prim, m, time, where, report),
+                   _corner_primvar(prim, time, where, report, uv_name, _UV),
+                   _corner_primvar(prim, time, where, report, DISPLAY_COLOR, _COLOUR) if colours
+                   else np.zeros((0, 3, 3)))
 
 
 def _subdivided(prim: Usd.Prim, time: Usd.TimeCode, report: Report, points: np.ndarray, counts: np.ndarray,
-                indices: np.ndarray, uv_name: str, scheme: str, level: int) -> TriMesh | None:
+                indices: np.ndarray, uv_name: str, scheme: str, level: int, colours: bool = False) -> TriMesh | None:
     """A subdivision surface refined `level` times (usd_io.subdiv), as triangles with smooth normals."""
     m = UsdGeom.Mesh(prim)
     path = str(prim.GetPath())
@@ -219,8 +232,11 @@ def _subdivided(prim: Usd.Prim, time: Usd.TimeCode, report: Report, points: np.n
                        read(m.GetCornerSharpnessesAttr(), np.float64), new_face[holes[keep[holes]]])
     if str(m.GetTriangleSubdivisionRuleAttr().Get(time)) != "catmullClark" and scheme == subdiv.CATMULL_CLARK:
         report.note("triangleSubdivisionRule smooth is not applied (Catmull-Clark weights are used)", path)
-    uv = _subdiv_uvs(prim, time, report, uv_name, keep, corner_kept, len(points))
-    refined = subdiv.refine(cage, level, points, {"uv": uv} if uv is not None else {})
+    carried = {"uv": _subdiv_primvar(prim, time, report, uv_name, _UV, keep, corner_kept, len(points))}
+    if colours:
+        carried["colour"] = _subdiv_primvar(prim, time, report, DISPLAY_COLOR, _COLOUR, keep, corner_kept,
+                                            len(points))
+    refined = subdiv.refine(cage, level, points, {k: v for k, v in carried.items() if v is not None})
     if refined.problems:
         report.warn(f"mesh {path} ({valuetypes.authoring_file(m.GetFaceVertexIndicesAttr())}): "
                     + "; ".join(refined.problems))
@@ -230,8 +246,9 @@ def _subdivided(prim: Usd.Prim, time: Usd.TimeCode, report: Report, points: np.n
     if where is None:
         return None
     normals = refined.normals[where.corners]
-    uvs = refined.primvars["uv"][where.corners] if uv is not None else np.zeros((0, 3, 2))
-    return TriMesh(refined.points, where.triangles, source[where.faces], len(counts), normals, uvs)
+    per_corner = {k: refined.primvars[k][where.corners] for k in refined.primvars}
+    return TriMesh(refined.points, where.triangles, source[where.faces], len(counts), normals,
+                   per_corner.get("uv", np.zeros((0, 3, 2))), per_corner.get("colour", np.zeros((0, 3, 3))))
 
 
 def _token(attr: Usd.Attribute, time: Usd.TimeCode, allowed: tuple, path: str, report: Report) -> str:
@@ -263,8 +280,10 @@ def _primvar_attr(prim: Usd.Prim, name: str) -> Usd.Attribute | None:
     return pv.GetAttr() if pv and pv.HasAuthoredValue() else None
 
 
-def _subdiv_uvs(prim, time, report: Report, name: str, keep, corner_kept, point_count) -> "subdiv.Primvar | None":
-    """primvars:<name> of the kept faces as a subdiv.Primvar (faceVarying keeps its indices), or None."""
+def _subdiv_primvar(prim, time, report: Report, name: str, kind: tuple, keep, corner_kept,
+                    point_count) -> "subdiv.Primvar | None":
+    """primvars:<name> (`kind`: _UV or _COLOUR) of the kept faces as a subdiv.Primvar (faceVarying keeps its
+    indices), or None."""
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
     if not pv or not pv.HasAuthoredValue():
         return None
@@ -272,18 +291,17 @@ def _subdiv_uvs(prim, time, report: Report, name: str, keep, corner_kept, point_
     indexed = interpolation == UsdGeom.Tokens.faceVarying and pv.IsIndexed()
     raw = pv.Get(time) if indexed else pv.ComputeFlattened(time)
     values = np.asarray(raw if raw is not None else [], np.float64)
-    if values.ndim != 2 or values.shape[1] != 2 or not np.all(np.isfinite(values)):
-        report.warn(f"mesh {prim.GetPath()}: primvars:{name} is not finite float2 data: ignored")
+    if not _usable(prim, name, kind, values, report):
         return None
     if indexed:
         index = np.asarray(pv.GetIndices(time), np.int64)
         if index.size and (index.min() < 0 or index.max() >= len(values)):
             report.warn(f"mesh {prim.GetPath()}: primvars:{name}:indices out of range for {len(values)} values: "
-                        "ignored")
+                        f"{kind[2]}")
             return None
         if len(index) != len(corner_kept):
             report.warn(f"mesh {prim.GetPath()}: {len(index)} primvars:{name}:indices for {len(corner_kept)} face "
-                        "corners: ignored")
+                        f"corners: {kind[2]}")
             return None
         fits, index = True, index[corner_kept]
     else:
@@ -295,10 +313,22 @@ def _subdiv_uvs(prim, time, report: Report, name: str, keep, corner_kept, point_
         elif fits and interpolation == UsdGeom.Tokens.faceVarying:
             values = values[corner_kept]
     if not fits:
-        report.warn(f"mesh {prim.GetPath()}: {len(values)} {name} values do not fit interpolation "
-                    f"'{interpolation}': ignored")
+        _misfit(prim, name, kind, len(values), interpolation, report)
         return None
     return subdiv.Primvar(values, str(interpolation), index)
+
+
+def _usable(prim, name: str, kind: tuple, values: np.ndarray, report: Report) -> bool:
+    """True when `values` are finite rows of kind's width; else one warning naming the prim."""
+    if values.ndim == 2 and values.shape[1] == kind[0] and np.all(np.isfinite(values)):
+        return True
+    report.warn(f"mesh {prim.GetPath()}: primvars:{name} is not finite {kind[1]} data: {kind[2]}")
+    return False
+
+
+def _misfit(prim, name: str, kind: tuple, count: int, interpolation: str, report: Report) -> None:
+    report.warn(f"mesh {prim.GetPath()}: {count} {name} values do not fit interpolation '{interpolation}': "
+                f"{kind[2]}")
 
 
 def _array(value, dtype, width: int | None = None) -> np.ndarray:
@@ -451,19 +481,18 @@ def _normals(prim, m: UsdGeom.Mesh, time, where: _Corners, report: Report) -> np
     return normals / length
 
 
-def _uvs(prim, time, where: _Corners, report: Report, name: str = "st") -> np.ndarray:
-    """Per-corner texture coordinates (T,3,2) from primvars:<name>, or (0,3,2)."""
+def _corner_primvar(prim, time, where: _Corners, report: Report, name: str, kind: tuple) -> np.ndarray:
+    """Per-corner values (T,3,k) of primvars:<name> (`kind`: _UV or _COLOUR, k its width), any interpolation,
+    indices flattened; (0,3,k) when it is not authored or not usable (warned)."""
     source = _authored_primvar(prim, name, time)
-    none = np.zeros((0, 3, 2))
+    none = np.zeros((0, 3, kind[0]))
     if source is None:
         return none
     values, interpolation = source
-    if values.ndim != 2 or values.shape[1] != 2 or not np.all(np.isfinite(values)):
-        report.warn(f"mesh {prim.GetPath()}: primvars:{name} is not finite float2 data: ignored")
+    if not _usable(prim, name, kind, values, report):
         return none
-    uvs = where.gather(values, interpolation)
-    if uvs is None:
-        report.warn(f"mesh {prim.GetPath()}: {len(values)} {name} values do not fit interpolation "
-                    f"'{interpolation}': ignored")
+    gathered = where.gather(values, interpolation)
+    if gathered is None:
+        _misfit(prim, name, kind, len(values), interpolation, report)
         return none
-    return uvs
+    return gathered

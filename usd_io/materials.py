@@ -13,7 +13,10 @@ registry gives for UsdPreviewSurface, as does an input connected to another
 shader (warned), except diffuseColor driven by a UsdUVTexture (`usd_io.textures`): the
 material row then points at the texture, and its diffuse colour is the texture's fallback. A prim without a material uses
 its (possibly inherited) primvars:displayColor / displayOpacity, else the
-UsdPreviewSurface fallbacks (0.18 grey). Inputs the shading contract does not
+UsdPreviewSurface fallbacks (0.18 grey). A displayColor that varies over a prim (interpolation
+uniform, vertex, varying or faceVarying) gives the row its mean; a Mesh draws it per corner
+(`wants_corner_colours`, `usd_io.geometry`), any other prim with the mean (warned), as does a
+varying displayOpacity (the kernel's opacity is one per material). Inputs the shading contract does not
 honour are warned when a material authors a value other than the fallback.
 
 Dispersion (UsdPreviewSurface has none): the custom attribute `float whitted:dispersion`
@@ -70,10 +73,16 @@ class MaterialTable:
         self._rows: dict = {}
         self._textures = TextureReader(builder, time, report)
         self._uv_names: dict[int, str] = {}   # textured row -> primvar its texture coordinates come from
+        self._corner_colours: set[str] = set()   # meshes drawn with their display colour per corner
 
     def uv_name(self, row: int) -> str | None:
         """The primvar a textured material row reads texture coordinates from; None if not textured."""
         return self._uv_names.get(row)
+
+    def wants_corner_colours(self, prim: Usd.Prim) -> bool:
+        """True when `for_prim` gave the mesh its display colour and that colour varies over it: the mesh's
+        triangles should take primvars:displayColor per corner (the row holds its mean, unwarned)."""
+        return str(prim.GetPath()) in self._corner_colours
 
     def for_prim(self, prim: Usd.Prim) -> int:
         """The row of the material bound to `prim`, or of its display colour, or `<default>`."""
@@ -215,7 +224,10 @@ class MaterialTable:
         return preview_fallback(name) if value is None else value
 
     def _display(self, prim: Usd.Prim) -> int:
-        colour = self._display_primvar(prim, "displayColor")
+        per_corner = _varies_per_corner(prim, self._time)
+        if per_corner:
+            self._corner_colours.add(str(prim.GetPath()))
+        colour = self._display_primvar(prim, "displayColor", quiet=per_corner)
         opacity = self._display_primvar(prim, "displayOpacity")
         if colour is None and opacity is None:
             return self._default()
@@ -229,8 +241,9 @@ class MaterialTable:
         name += (f" displayOpacity {values['opacity']:.4g}>" if opacity is not None else ">")
         return self._row(key, name, values)
 
-    def _display_primvar(self, prim: Usd.Prim, name: str) -> np.ndarray | None:
-        """A display primvar (found with inheritance) as one value; a varying one gives its mean."""
+    def _display_primvar(self, prim: Usd.Prim, name: str, quiet: bool = False) -> np.ndarray | None:
+        """A display primvar (found with inheritance) as one value; a varying one gives its mean (warned
+        unless `quiet`: the mesh draws it per corner)."""
         primvar = UsdGeom.PrimvarsAPI(prim).FindPrimvarWithInheritance(name)
         problem = primvar and valuetypes.mistyped(primvar.GetAttr(), DISPLAY_KINDS[name])
         if problem:   # the geometry is still good: only the colour is unusable
@@ -242,9 +255,22 @@ class MaterialTable:
         values = np.asarray(value, dtype=np.float64).reshape(len(value), -1)
         if not np.all(np.isfinite(values)):
             raise UsdLoadError.at(prim, f"primvars:{name} is not finite")
-        if np.any(values != values[0]):
+        if np.any(values != values[0]) and not quiet:
             self._report.note(f"primvars:{name} varies over the prim (drawn with its mean)", str(prim.GetPath()))
         return values.mean(axis=0)
+
+
+def _varies_per_corner(prim: Usd.Prim, time: Usd.TimeCode) -> bool:
+    """True for a Mesh whose own primvars:displayColor, well typed and finite, is not constant
+    (uniform, vertex, varying or faceVarying interpolation) and holds more than one colour."""
+    primvar = UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
+    if (prim.GetTypeName() != "Mesh" or not primvar or not primvar.HasAuthoredValue()
+            or primvar.GetInterpolation() == UsdGeom.Tokens.constant
+            or valuetypes.mistyped(primvar.GetAttr(), DISPLAY_KINDS["displayColor"])):
+        return False
+    value = primvar.ComputeFlattened(time)
+    values = np.asarray(value if value is not None else [], dtype=np.float64).reshape(-1, 3)
+    return len(values) > 1 and bool(np.all(np.isfinite(values))) and bool(np.any(values != values[0]))
 
 
 #: UsdPreviewSurface inputs with a documented range [0, 1], by SceneBuilder.material keyword.
