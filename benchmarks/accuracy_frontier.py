@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/accuracy_frontier.py [--only whitted] [--out docs] [--no-pov]
     .venv/bin/python benchmarks/accuracy_frontier.py --replot     # figures again from the stored data
 
-For each of three scenes (the classic Whitted scene; a soft-shadow scene; the dispersive prism) it
+For each scene (the classic Whitted scene; a soft-shadow scene; a textured mesh; the dispersive prism) it
 runs the `whitted accuracy` sweep (`ci.accuracy.run`) at a modest resolution, writes
 docs/figures/accuracy_<scene>.png and docs/accuracy_data/<scene>/accuracy.{json,csv}, and prints
 each scene's table (what docs/accuracy.md quotes). The soft-shadow and prism scenes run smaller and
@@ -31,6 +31,9 @@ CASES = {
                                levels={"spp": (1, 4, 9, 16, 36), "light-samples": (1, 2, 4, 8)})),
     # every glass ray splits into bands and every band casts N x N shadow rays: the manifest's spp 4
     # and light samples held at 2 (not swept) keep the reference (spp 64, spectral 32) to minutes
+    # a textured mesh: texture detail below the adaptive threshold is where corner sampling pays
+    "textured": ("scenes/textured.usda", dict(width=128, height=96, repeats=2,
+                                               levels={"spp": (1, 4, 9, 16, 36)})),
     "prism": ("scenes/prism.usda",
               dict(width=80, height=60, repeats=2, base={"spp": 4, "light_samples": 2},
                    knobs=("spp", "max-depth", "spectral-samples"),
@@ -48,7 +51,7 @@ def main() -> int:
     a = ap.parse_args()
 
     from ci.accuracy import run
-    from ci.accuracy_report import target_line, to_markdown, write_plots, write_report
+    from ci.accuracy_report import reach_table, target_line, to_markdown, write_plots, write_report
     out = Path(a.out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     data = out / "accuracy_data"
@@ -77,6 +80,7 @@ def main() -> int:
         doc = result.as_dict()
         print(to_markdown(doc, image=f"figures/accuracy_{name}.png", heading=2))
         print(target_line(doc["target"]))
+        print(reach_table(doc))
         print(f"{name}: {time.perf_counter() - t0:.0f} s\n", flush=True)
     return 0
 

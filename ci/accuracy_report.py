@@ -121,6 +121,8 @@ def to_markdown(doc: dict, image: str | None = None, heading: int = 1) -> str:
                      f"{p['mean_de']:.3f} | {p['p99_de']:.2f} | {p['flip_mean']:.4f} | {p['rmse']:.4f} | "
                      f"{'*' if p['pareto'] else ''} |")
     lines.append("")
+    lines += ["Trace time to reach a mean Delta E (the cheapest measured point of each kind of sampling):", "",
+              reach_table(doc)]
     t = doc.get("target")
     if t is not None:
         lines.append(target_line(t))
@@ -128,6 +130,43 @@ def to_markdown(doc: dict, image: str | None = None, heading: int = 1) -> str:
     for wline in doc.get("warnings", []):
         lines.append(f"> warning: {wline}")
     return "\n".join(lines).rstrip() + "\n"
+
+
+#: the error levels the "time to reach" table reports (mean Delta E 2000)
+REACH_LEVELS = (1.0, 0.5, 0.25)
+#: its families of points, in the table's order: (engine, adaptive)
+FAMILIES = (("whitted", False, "Whitted uniform"), ("whitted", True, "Whitted adaptive"),
+            ("povray", False, "POV-Ray uniform"), ("povray", True, "POV-Ray adaptive"))
+
+
+def time_to_reach(doc: dict, levels=REACH_LEVELS) -> list[dict]:
+    """For each family (uniform or adaptive sampling, each engine) and each level, the cheapest
+    measured point with mean Delta E <= level: {"family", "level", "seconds", "label"} (seconds None:
+    no point of the family reaches it). Measured points only, no interpolation."""
+    rows = []
+    for engine, adaptive, name in FAMILIES:
+        pts = [p for p in doc["points"] if p["engine"] == engine and is_adaptive(p) == adaptive
+               and p["trace_seconds"]]
+        if not pts:
+            continue
+        for level in levels:
+            ok = [p for p in pts if p["mean_de"] <= level]
+            best = min(ok, key=lambda p: (p["trace_seconds"], p["mean_de"])) if ok else None
+            rows.append({"family": name, "level": level, "seconds": None if best is None else best["trace_seconds"],
+                         "label": None if best is None else best["label"]})
+    return rows
+
+
+def reach_table(doc: dict, levels=REACH_LEVELS) -> str:
+    """Markdown: the trace seconds each family needs to reach each level (the setting that does)."""
+    rows = time_to_reach(doc, levels)
+    lines = ["| sampling | " + " | ".join(f"mean dE <= {lv:g}" for lv in levels) + " |",
+             "|---|" + "---|" * len(levels)]
+    for name in dict.fromkeys(r["family"] for r in rows):
+        cells = [f"{r['seconds']:.3f} s ({r['label']})" if r["seconds"] is not None else "not reached"
+                 for r in rows if r["family"] == name]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def _mrays(rays) -> str:

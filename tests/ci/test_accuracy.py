@@ -283,3 +283,20 @@ def test_render_flags_name_the_point():
          "light_adaptive": 1}
     assert render_flags(s) == ("--aa adaptive --aa-threshold 0.03 --aa-depth 2 --max-depth 5 --light-samples 9 "
                                "--light-adaptive 1 --spectral-samples 8")
+
+
+def test_time_to_reach_takes_the_cheapest_point_of_each_family():
+    from ci.accuracy_report import reach_table, time_to_reach
+
+    def pt(engine, t, de, adaptive=False, label="x"):
+        s = {"aa": "adaptive" if adaptive else "stratified", "light_adaptive": -1}
+        return {"engine": engine, "trace_seconds": t, "mean_de": de, "settings": s, "label": label, "antialias": []}
+    doc = {"points": [pt("whitted", 1.0, 0.9, label="a"), pt("whitted", 0.5, 0.4, label="b"),
+                      pt("whitted", 2.0, 0.2, label="c"), pt("whitted", 0.3, 0.3, True, "d"),
+                      pt("povray", 0.2, 1.5, label="e")]}
+    rows = {(r["family"], r["level"]): (r["seconds"], r["label"]) for r in time_to_reach(doc)}
+    assert rows[("Whitted uniform", 1.0)] == (0.5, "b") and rows[("Whitted uniform", 0.25)] == (2.0, "c")
+    assert rows[("Whitted adaptive", 0.25)] == (None, None) and rows[("Whitted adaptive", 0.5)] == (0.3, "d")
+    assert rows[("POV-Ray uniform", 1.0)] == (None, None)
+    assert ("POV-Ray adaptive", 1.0) not in rows              # no such points: no row
+    assert "| POV-Ray uniform | not reached | not reached | not reached |" in reach_table(doc)
