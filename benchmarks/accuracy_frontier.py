@@ -14,6 +14,7 @@ CASES. Timings are only comparable within one run on one machine.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import time
@@ -81,7 +82,8 @@ def main() -> int:
         print(to_markdown(doc, image=f"figures/accuracy_{name}.png", heading=2))
         print(target_line(doc["target"]))
         print(reach_table(doc))
-        print(f"{name}: {time.perf_counter() - t0:.0f} s\n", flush=True)
+        print(f"{name}: {time.perf_counter() - t0:.0f} s, load average at the end "
+              f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}\n", flush=True)
     return 0
 
 

@@ -5,7 +5,8 @@ spectral samples 8). Each knob the scene actually uses is swept on its own aroun
 a joint spp x light-samples grid when both apply; every point is rendered ``repeats`` times and
 scored against a reference:
 
-- time: the median of the repeats' trace seconds (the kernel is compiled, or loaded from the disk
+- time: the median of the repeats' trace seconds (the two engines' points are measured in
+  alternation, so both see the same load on a shared machine; the kernel is compiled, or loaded from the disk
   cache, once per specialisation before its first timed render; that JIT time is reported apart);
 - rays traced (camera + secondary + shadow);
 - error: mean and p99 Delta E 2000, HDR-FLIP mean (``ci.metrics.compare``) and RMSE in linear light.
@@ -448,6 +449,13 @@ def run(scene_path, *, knobs=KNOBS, reference="auto", pov: bool = False, width: 
         ref_doc.update(scale=None, path=str(reference), settings=None, convergence_mean_de=None, converged=None)
     sweep.reference = np.asarray(reference_image, np.float64)
 
+    # measure the two engines' points in alternation, so that both see the same load on a shared
+    # machine; the rows then come from the sweep's cache in the plan's order
+    for k in range(max(len(plan), len(pov_points))):
+        if k < len(plan):
+            sweep.whitted(plan[k][3])
+        if k < len(pov_points):
+            sweep.povray(pov_points[k][3], pov_points[k][4])
     rows = []
     for series, knob, level, s, _ in plan:
         m = sweep.whitted(s)
