@@ -14,10 +14,13 @@ is written as e/rho per channel, because POV-Ray multiplies it by the pigment.
 Where a channel has rho = 0 but e > 0 that division is impossible, and the
 material becomes two layers (`_layered_texture`), which the contract allows.
 
-A material with an image texture (`pov_export.textures`) gets a second declaration, used by
-meshes with texture coordinates: P is the uv-mapped image (transmit all 1 - opacity) with
-``diffuse`` = the factor that turns texels into rho (1 - metallic, or 1); any emission goes on
-a layer of its own (P varies, so e/P is no constant).
+A material with texture maps (`pov_export.textures`) gets a second declaration, used by meshes
+with texture coordinates (`_mapped_texture`): P is the diffuseColor image or constant (transmit
+1 - opacity) with ``diffuse`` = the factor that turns it into rho (1 - metallic, or 1); emission,
+constant or an emissiveColor image, goes on a layer of its own (P varies, so e/P is no constant);
+scalar maps (roughness, metallic, specularColor) choose between finishes with a ``texture_map``
+over their ``pigment_pattern``, one entry per value in `PATTERN_ENTRIES` steps over the map's range
+(nested for two maps), each entry the terms `tracer.material_terms.row_terms` gives at that value.
 
 A dispersive transparent material's interior adds ``dispersion D dispersion_samples N``
 (docs/shading.md, "Dispersion").
@@ -31,10 +34,13 @@ import numpy as np
 
 from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
-from pov_export.textures import ExportedTexture, exported_textures
+from pov_export.textures import PATTERN_SLOTS, exported_textures, pattern_textures, scalar_map_slots
 from tracer.dispersion import DISPERSION_EPSILON
-from tracer.material_terms import MaterialTerms, material_terms
-from tracer.scene import Scene
+from tracer.material_terms import MaterialTerms, material_terms, row_terms
+from tracer.scene import MAP_DIFFUSE, MAP_EMISSIVE, MAP_SPECULAR, Scene
+
+#: texture_map entries per scalar map, by how many scalar maps a material has (nested when two).
+PATTERN_ENTRIES = {1: 33, 2: 17}
 
 
 @dataclass(frozen=True)
@@ -61,18 +67,18 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
     terms = material_terms(scene.materials)
     ambient = scene.environment is not None   # the dome's ambient term: finish ambient = diffuse
     images = exported_textures(scene)
+    patterns = pattern_textures(scene)
     mats = scene.materials
-    factor = np.where(mats.use_specular_workflow, 1.0, 1.0 - mats.metallic.clip(0.0, 1.0))
     blocks, refs = [], []
     for i, source in enumerate(mats.names):
         tex = names.identifier("T", source)
         interior = names.identifier("I", source) if terms.transparent[i] else None
         lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i, ambient)};"]
         uv_tex = None
-        image = images.get(int(mats.diffuse_texture[i]))
-        if image is not None:
+        mapped = _mapped_texture(scene, terms, i, images, patterns, ambient)
+        if mapped is not None:
             uv_tex = names.identifier("TU", source)
-            lines.append(f"#declare {uv_tex} = {_image_texture(terms, i, image, float(factor[i]), ambient)};")
+            lines.append(f"#declare {uv_tex} = {mapped};")
         if interior:
             lines.append(f"#declare {interior} = interior {{ {_interior(scene, terms, i)} }};")
         blocks.append("\n".join(lines))
@@ -99,20 +105,63 @@ def _texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
     return _layered_texture(terms, i, ambient) if needs_layers(terms, i) else _single_texture(terms, i, ambient)
 
 
-def _image_texture(terms: MaterialTerms, i: int, image: ExportedTexture, factor: float, ambient: bool = False) -> str:
-    """The material with its albedo from the image (see the docstring). With transmit t the pigment's
-    colour is (1-t) P (`ExportedTexture.pigment`), so diffuse is divided by 1 - t once more."""
+def _mapped_texture(scene: Scene, terms: MaterialTerms, i: int, images: dict, patterns: dict,
+                    ambient: bool = False) -> str | None:
+    """Material i as meshes with texture coordinates see it through its maps (see the docstring), or None
+    when no map of it is drawn. With transmit t an image pigment's colour is (1-t) P
+    (`ExportedTexture.pigment`), so its diffuse is divided by 1 - t once more."""
+    mats = scene.materials
+    image = images.get(int(mats.maps[i, MAP_DIFFUSE]))
+    glow = images.get(int(mats.maps[i, MAP_EMISSIVE]))
+    scalars = [(patterns[(int(mats.maps[i, slot]), slot)], slot) for slot in scalar_map_slots(scene, i)
+               if (int(mats.maps[i, slot]), slot) in patterns]
+    if image is None and glow is None and not scalars:
+        return None
     op, e = float(terms.opacity[i]), terms.emission[i]
-    if not (op > 0 and np.any(e > 0)):
-        diffuse = factor / op if op > 0 else 0.0
-        finish = _finish(terms, i, diffuse=diffuse, highlight_scale=1.0, emission=np.zeros(3), ambient=ambient)
-        return f"texture {{ {image.pigment(1.0 - op)} {finish} }}"
-    t = 1.0 - 0.5 * op   # two layers, as `_layered_texture`
-    tb = (1.0 - op) / t
-    top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
-    finish = _finish(terms, i, diffuse=2.0 * factor / (1.0 - tb), highlight_scale=1.0 / t, emission=np.zeros(3),
-                     ambient=ambient)
-    return f"texture {{ {image.pigment(tb)} {finish} }}\n  {top}"
+    layered = op > 0 and (glow is not None or np.any(e > 0))
+    fixed = {}
+    if layered and scalars:   # POV-Ray cannot layer over a patterned texture: the maps' means (warned)
+        fixed = {PATTERN_SLOTS[slot]: ((p.mean,) * 3 if slot == MAP_SPECULAR else p.mean) for p, slot in scalars}
+        scalars = []
+    t = 1.0 - 0.5 * op if layered else 1.0          # the emission layer's transmit
+    tb = (1.0 - op) / t                             # the base layer's, so that the total is 1 - opacity
+    if image is not None:
+        pigment = image.pigment(tb)
+        scale = 0.0 if op <= 0 else 2.0 / (1.0 - tb) if layered else 1.0 / op
+    else:
+        pigment = f"pigment {{ rgbt {vec([*mats.diffuse[i].clip(0.0, None), tb])} }}"
+        scale = 2.0 if layered else 1.0
+
+    def body(level: int, inputs: dict) -> str:
+        """The texture body for the scalar maps from `level` on, the maps before it fixed at `inputs`."""
+        if level == len(scalars):
+            at, row = (row_terms(mats, i, **inputs), 0) if inputs else (terms, i)
+            factor = 1.0 if mats.use_specular_workflow[i] else 1.0 - _metallic(mats, i, inputs)
+            finish = _finish(terms, i, diffuse=factor * scale, highlight_scale=1.0 / t, emission=np.zeros(3),
+                             ambient=ambient, highlight=(float(at.highlight[row]), float(at.exponent[row])))
+            return f"{pigment} {finish}"
+        pattern, slot = scalars[level]
+        n = PATTERN_ENTRIES[len(scalars)] if pattern.hi > pattern.lo else 2   # a constant map: two equal entries
+        entries = []
+        for j in range(n):
+            x = pattern.lo + j / (n - 1) * (pattern.hi - pattern.lo)
+            value = (x, x, x) if slot == MAP_SPECULAR else x
+            entries.append(f"[{num(j / (n - 1))} {body(level + 1, dict(inputs, **{PATTERN_SLOTS[slot]: value}))}]")
+        return f"{pattern.image.pattern()} texture_map {{ {' '.join(entries)} }}"
+
+    base = f"texture {{ {body(0, fixed)} }}"
+    if not layered:
+        return base
+    if glow is not None:
+        top = f"texture {{ {glow.pigment(t)} finish {{ diffuse 0 emission {num(4.0 / op)} }} }}"
+    else:
+        top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
+    return f"{base}\n  {top}"
+
+
+def _metallic(mats, i: int, inputs: dict) -> float:
+    """Material i's metallic, or the value a metallic map's entry gives."""
+    return float(np.clip(inputs.get("metallic", mats.metallic[i]), 0.0, 1.0))
 
 
 def _single_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str:
@@ -140,15 +189,17 @@ def _layered_texture(terms: MaterialTerms, i: int, ambient: bool = False) -> str
 
 
 def _finish(terms: MaterialTerms, i: int, *, diffuse: float, highlight_scale: float, emission,
-            ambient: bool = False) -> str:
+            ambient: bool = False, highlight: tuple | None = None) -> str:
     """ambient: the scene has a dome; POV-Ray's ambient (ambient * ambient_light * pigment, weighted
-    like diffuse) must equal the tracer's rho * Lbar, so the finish's ambient equals its diffuse."""
+    like diffuse) must equal the tracer's rho * Lbar, so the finish's ambient equals its diffuse.
+    highlight: (ks, n) where a map sets them, else the material's."""
     parts = [f"diffuse {num(diffuse)}"]
     if ambient:
         parts.insert(0, f"ambient {num(diffuse)}")
-    ks = float(terms.highlight[i]) * highlight_scale
+    ks, n = highlight if highlight is not None else (float(terms.highlight[i]), float(terms.exponent[i]))
+    ks *= highlight_scale
     if ks > 0:
-        parts.append(f"specular {num(ks)} roughness {num(1.0 / float(terms.exponent[i]))}")
+        parts.append(f"specular {num(ks)} roughness {num(1.0 / n)}")
     if np.any(emission > 0):
         parts.append(f"emission {rgb(emission)}")
     g = float(terms.gloss[i])

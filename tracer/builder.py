@@ -78,16 +78,21 @@ class SceneBuilder:
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
                  use_specular_workflow=False, metallic=0.0, roughness=0.5, opacity=1.0,
                  ior=1.5, emissive=(0.0, 0.0, 0.0), diffuse_texture=-1,
-                 dispersion=1.0) -> int:
+                 dispersion=1.0, maps=None) -> int:
         """Add a material (UsdPreviewSurface inputs, its defaults) and return its index.
 
-        diffuse_texture: a row of `texture()` driving diffuseColor (-1 none); `diffuse` is then
-        the colour used where the texture cannot apply (no texture coordinates); dispersion:
-        POV-Ray's violet/red ior ratio, 1 = none."""
+        maps: {S.MAP_* slot: row of `texture()`} driving those inputs; diffuse_texture: the same for
+        diffuseColor alone (-1 none). The constant input (`diffuse`, `roughness`, ...) is what is used
+        where a texture cannot apply (no texture coordinates); dispersion: POV-Ray's violet/red ior
+        ratio, 1 = none."""
+        row = np.full(S.MAP_COUNT, -1, dtype=np.int64)
+        row[S.MAP_DIFFUSE] = int(diffuse_texture)
+        for slot, k in (maps or {}).items():
+            row[int(slot)] = int(k)
         self._materials.append(dict(diffuse=diffuse, specular=specular,
                                     use_specular_workflow=use_specular_workflow, metallic=metallic,
                                     roughness=roughness, opacity=opacity, ior=ior, emissive=emissive,
-                                    diffuse_texture=int(diffuse_texture), dispersion=dispersion))
+                                    maps=row, dispersion=dispersion))
         self._material_names.append(name or f"material{len(self._materials) - 1}")
         return len(self._materials) - 1
 
@@ -97,10 +102,14 @@ class SceneBuilder:
 
     # -- textures ---------------------------------------------------------
     def texture(self, pixels, wrap_s=S.WRAP_REPEAT, wrap_t=S.WRAP_REPEAT, scale=(1.0, 1.0, 1.0),
-                bias=(0.0, 0.0, 0.0), path: str = "", name: str = "") -> int:
-        """Add a decoded texture (linear (H,W,3), row 0 = top of the image); returns its row."""
+                bias=(0.0, 0.0, 0.0), path: str = "", name: str = "", uv_transform=None,
+                signed: bool = False) -> int:
+        """Add a decoded texture (linear (H,W,3), row 0 = top of the image); returns its row.
+        uv_transform: (2,3) affine st -> A st + t (None: identity); signed: texels keep their sign."""
         self._textures.append(dict(pixels=np.asarray(pixels, dtype=np.float64), wrap_s=int(wrap_s),
                                    wrap_t=int(wrap_t), scale=tuple(scale), bias=tuple(bias),
+                                   uv_transform=np.eye(2, 3) if uv_transform is None else uv_transform,
+                                   signed=bool(signed),
                                    path=path or f"texture{len(self._textures)}",
                                    name=name or f"texture{len(self._textures)}"))
         return len(self._textures) - 1
@@ -215,14 +224,16 @@ class SceneBuilder:
             metallic=[m["metallic"] for m in mats], roughness=[m["roughness"] for m in mats],
             opacity=[m["opacity"] for m in mats], ior=[m["ior"] for m in mats],
             emissive=[m["emissive"] for m in mats], names=self._material_names,
-            diffuse_texture=[m["diffuse_texture"] for m in mats],
+            maps=np.array([m["maps"] for m in mats]).reshape(-1, S.MAP_COUNT),
             dispersion=[m["dispersion"] for m in mats])
         t = self._textures
         textures = S.Textures(
             pixels=tuple(x["pixels"] for x in t), wrap_s=[x["wrap_s"] for x in t],
             wrap_t=[x["wrap_t"] for x in t], scale=np.array([x["scale"] for x in t]).reshape(-1, 3),
             bias=np.array([x["bias"] for x in t]).reshape(-1, 3), paths=[x["path"] for x in t],
-            names=[x["name"] for x in t])
+            names=[x["name"] for x in t],
+            uv_transform=np.array([x["uv_transform"] for x in t], dtype=np.float64).reshape(-1, 2, 3),
+            signed=[x["signed"] for x in t])
         if self._shapes:
             k, p, x, inv, mat, names = zip(*self._shapes)
             shapes = S.Shapes(np.array(k), np.array(p), np.array(x), np.array(inv), np.array(mat), names)

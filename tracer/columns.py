@@ -3,6 +3,9 @@
 Materials (M, M_COLS) float64, the docs/shading.md coefficients of each material:
 albedo rho, Schlick f0 and f90 (rgb each), mirror weight g, Blinn highlight ks and exponent n,
 opacity, ior, emission (rgb), and 1.0 where the material transmits (opacity < 1).
+Textured materials (M, T_COLS) float64, `tracer.texture_data.TextureData.m_in`: the raw
+UsdPreviewSurface inputs a hit's texture maps are combined with (diffuse, specular, emissive rgb,
+metallic, roughness, opacity, the dielectric f0 of the ior, 1.0 in the specular workflow).
 Lights (L, L_COLS) float64: kind (tracer.scene constants), position, direction, intensity J,
 irradiance E_perp (rgb each) and the fade distance of docs/shading.md's falloff.
 """
@@ -13,3 +16,6 @@ M_COLS = 18
 
 L_KIND, L_POS, L_DIR, L_INTENSITY, L_IRRADIANCE, L_FADE = 0, 1, 4, 7, 10, 13
 L_COLS = 14
+
+T_DIFFUSE, T_SPECULAR, T_EMISSIVE, T_METALLIC, T_ROUGHNESS, T_OPACITY, T_F0D, T_SPECWF = 0, 3, 6, 9, 10, 11, 12, 13
+T_COLS = 14

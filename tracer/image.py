@@ -209,8 +209,9 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
 TEXTURE_COLORSPACES = ("auto", "raw", "sRGB")
 
 
-def read_texture(path: str | os.PathLike, colorspace: str = "auto") -> tuple[np.ndarray, bool]:
-    """A texture file as linear float64 (H, W, 3), row 0 at the top, and whether it was sRGB-decoded.
+def read_texture(path: str | os.PathLike, colorspace: str = "auto", alpha: bool = False) -> tuple[np.ndarray, bool]:
+    """A texture file as linear float64 (H, W, 3), row 0 at the top, and whether it was sRGB-decoded;
+    with `alpha`, (H, W, 4): the alpha channel (as stored, never colour-converted; 1 without one) last.
 
     colorspace is UsdUVTexture's sourceColorSpace: ``sRGB`` decodes the stored values with the sRGB
     transfer function (through OIIO's colour conversion), ``raw`` keeps them, ``auto`` means sRGB
@@ -235,6 +236,8 @@ def read_texture(path: str | os.PathLike, colorspace: str = "auto") -> tuple[np.
     if pixels is None:
         raise ImageError(f"{path}: cannot read image: {oiio.geterror() or 'unknown error'}")
     pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, -1)
+    n = pixels.shape[2]
+    a = pixels[:, :, n - 1].copy() if n in (2, 4) else np.ones(pixels.shape[:2], dtype=np.float32)
     if pixels.shape[2] < 3:
         pixels = np.repeat(pixels[:, :, :1], 3, axis=2)
     rgb = np.ascontiguousarray(pixels[:, :, :3])
@@ -246,4 +249,8 @@ def read_texture(path: str | os.PathLike, colorspace: str = "auto") -> tuple[np.
         rgb = converted.get_pixels(oiio.FLOAT)
     if not np.all(np.isfinite(rgb)):
         raise ImageError(f"{path}: the image contains NaN or infinite values")
+    if alpha:
+        if not np.all(np.isfinite(a)):
+            raise ImageError(f"{path}: the alpha channel contains NaN or infinite values")
+        return np.concatenate([rgb, a[:, :, None]], axis=2).astype(np.float64), srgb
     return rgb.astype(np.float64), srgb

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tracer.columns import (T_COLS, T_DIFFUSE, T_EMISSIVE, T_F0D, T_METALLIC, T_OPACITY, T_ROUGHNESS, T_SPECULAR,
+                            T_SPECWF)
 from tracer.scene import Materials
 
 #: Cap on the Blinn exponent: keeps mirror highlights a visible dot rather than a 1e10 spike.
@@ -86,3 +88,28 @@ def material_terms(materials: Materials) -> MaterialTerms:
         emission=materials.emissive.clip(0.0, None).copy(),
         transparent=opacity < 1.0,
     )
+
+
+def texture_inputs(materials: Materials) -> np.ndarray:
+    """(M, T_COLS) the inputs, clipped as `material_terms` clips them, that a hit's texture maps are
+    combined with (`tracer.textures.hit_terms` repeats the formulas above per hit)."""
+    t = np.zeros((len(materials), T_COLS))
+    t[:, T_DIFFUSE:T_DIFFUSE + 3] = materials.diffuse.clip(0.0, None)
+    t[:, T_SPECULAR:T_SPECULAR + 3] = materials.specular.clip(0.0, 1.0)
+    t[:, T_EMISSIVE:T_EMISSIVE + 3] = materials.emissive.clip(0.0, None)
+    t[:, T_METALLIC] = materials.metallic.clip(0.0, 1.0)
+    t[:, T_ROUGHNESS] = materials.roughness
+    t[:, T_OPACITY] = materials.opacity.clip(0.0, 1.0)
+    t[:, T_F0D] = dielectric_f0(materials.ior)
+    t[:, T_SPECWF] = materials.use_specular_workflow
+    return t
+
+
+def row_terms(materials: Materials, i: int, **inputs) -> MaterialTerms:
+    """The terms of material i alone with some inputs (SceneBuilder keywords: roughness, metallic,
+    specular) replaced: what a hit whose texture maps give those values is shaded with."""
+    fields = {key: getattr(materials, key)[i:i + 1] for key in
+              ("diffuse", "specular", "use_specular_workflow", "metallic", "roughness", "opacity", "ior", "emissive")}
+    for key, value in inputs.items():
+        fields[key] = np.broadcast_to(np.asarray(value, dtype=np.float64), fields[key].shape)
+    return material_terms(Materials(names=(materials.names[i],), **fields))

@@ -56,6 +56,11 @@ WRAP_CLAMP = 2
 WRAP_BLACK = 3
 WRAP_NAMES = {WRAP_REPEAT: "repeat", WRAP_MIRROR: "mirror", WRAP_CLAMP: "clamp", WRAP_BLACK: "black"}
 
+# Texture map slots: the UsdPreviewSurface inputs a texture row can drive (`Materials.maps` columns).
+MAP_DIFFUSE, MAP_SPECULAR, MAP_EMISSIVE, MAP_ROUGHNESS, MAP_METALLIC, MAP_OPACITY, MAP_NORMAL = range(7)
+MAP_COUNT = 7
+MAP_INPUTS = ("diffuseColor", "specularColor", "emissiveColor", "roughness", "metallic", "opacity", "normal")
+
 #: Most wavelengths a dispersive split may make (each is one more entry on the kernel's ray stack).
 MAX_SPECTRAL_SAMPLES = 64
 
@@ -147,9 +152,10 @@ class Materials:
     ior: np.ndarray                # (M,)
     emissive: np.ndarray           # (M,3)
     names: tuple = ()
-    #: (M,) int32 row of `Scene.textures` that drives diffuseColor, -1 none (None: no textures at all).
-    #: Where a texture cannot apply (a surface without texture coordinates) `diffuse` is used.
-    diffuse_texture: np.ndarray | None = None
+    #: (M, MAP_COUNT) int32: the row of `Scene.textures` that drives each input (columns MAP_*), -1 none
+    #: (None: no textures at all). Where a texture cannot apply (a surface without texture coordinates)
+    #: the constant input (`diffuse`, `roughness`, ...) is used.
+    maps: np.ndarray | None = None
 
     #: (M,) POV-Ray's `dispersion`: the ratio of the ior at the violet end of the visible range to the
     #: ior at the red end (1 = none); a scalar applies to every row. See tracer.dispersion.
@@ -157,8 +163,8 @@ class Materials:
 
     def __post_init__(self):
         m = len(np.asarray(self.metallic))
-        dt = np.full(m, -1) if self.diffuse_texture is None else self.diffuse_texture
-        object.__setattr__(self, "diffuse_texture", _frozen("materials.diffuse_texture", dt, np.int32, (m,)))
+        maps = np.full((m, MAP_COUNT), -1) if self.maps is None else self.maps
+        object.__setattr__(self, "maps", _frozen("materials.maps", maps, np.int32, (m, MAP_COUNT)))
         disp = np.asarray(self.dispersion, dtype=np.float64)
         object.__setattr__(self, "dispersion", np.full(m, float(disp)) if disp.ndim == 0 else disp)
         for key, shape, dt in (("diffuse", (m, 3), np.float64), ("specular", (m, 3), np.float64),
@@ -185,6 +191,11 @@ class Materials:
     def __len__(self):
         return len(self.metallic)
 
+    @property
+    def diffuse_texture(self) -> np.ndarray:
+        """(M,) the texture row driving diffuseColor, -1 none."""
+        return self.maps[:, MAP_DIFFUSE]
+
 
 @dataclass(frozen=True)
 class Textures:
@@ -193,8 +204,10 @@ class Textures:
     pixels[k] (H,W,3) float64 is linear RGB as decoded once (sRGB files already linearised),
     in file order: row 0 is the top of the image, so st (0,0) is the bottom-left, the last
     row (USD's convention). wrap_s / wrap_t are WRAP_* constants; the texel is
-    `value * scale + bias` (UsdUVTexture's float4 scale and bias, rgb part). paths: the
-    resolved file of each texture; names: the shader prim that reads it.
+    `value * scale + bias` (UsdUVTexture's float4 scale and bias, of the channels the row holds),
+    clipped at 0 unless `signed` (a normal map's texels keep their sign). uv_transform (N,2,3):
+    the affine map st -> A st + t a UsdTransform2d applies before the lookup (identity without
+    one). paths: the resolved file of each texture; names: the shader prim that reads it.
     """
 
     pixels: tuple = ()
@@ -204,6 +217,8 @@ class Textures:
     bias: np.ndarray = None       # (N,3)
     paths: tuple = ()
     names: tuple = ()
+    uv_transform: np.ndarray = None   # (N,2,3)
+    signed: np.ndarray = None     # (N,) bool
 
     def __post_init__(self):
         n = len(self.pixels)
@@ -218,7 +233,10 @@ class Textures:
         for key, shape, dt, default in (("wrap_s", (n,), np.int32, np.zeros(n)),
                                         ("wrap_t", (n,), np.int32, np.zeros(n)),
                                         ("scale", (n, 3), np.float64, np.ones((n, 3))),
-                                        ("bias", (n, 3), np.float64, np.zeros((n, 3)))):
+                                        ("bias", (n, 3), np.float64, np.zeros((n, 3))),
+                                        ("uv_transform", (n, 2, 3), np.float64,
+                                         np.tile(np.eye(2, 3), (n, 1, 1))),
+                                        ("signed", (n,), np.bool_, np.zeros(n, dtype=bool))):
             value = getattr(self, key)
             object.__setattr__(self, key, _frozen(f"textures.{key}", default if value is None else value, dt, shape))
         object.__setattr__(self, "names", _names("textures", self.names, n))
@@ -608,10 +626,12 @@ class Scene:
             raise SceneError("atmosphere: expected a tracer.scene.Atmosphere or None, "
                              f"got {type(self.atmosphere).__name__}")
         nm = len(self.materials)
-        dt = self.materials.diffuse_texture
-        if dt.size and (dt.min() < -1 or dt.max() >= len(self.textures)):
-            bad = self.materials.names[int(np.argmax((dt < -1) | (dt >= len(self.textures))))]
-            raise SceneError(f"material {bad}: diffuse texture index out of range [-1, {len(self.textures)})")
+        maps = self.materials.maps
+        out = (maps < -1) | (maps >= len(self.textures))
+        if np.any(out):
+            i, slot = np.argwhere(out)[0]
+            raise SceneError(f"material {self.materials.names[i]}: {MAP_INPUTS[slot]} texture index {maps[i, slot]} "
+                             f"out of range [-1, {len(self.textures)})")
         _check_index("shapes.material", self.shapes.material, nm)
         for p in self.meshes.prototypes:
             _check_index(f"mesh {p.name}: material", p.material, nm)

@@ -19,7 +19,7 @@ from tracer.columns import (L_DIR, L_FADE, L_INTENSITY, L_IRRADIANCE, L_KIND, L_
                             M_KS, M_OPACITY)
 #: The one-sided emitters' cut-off and the area-light modes are the exporter's too: tracer.lightfacts.
 from tracer.lightfacts import AREA_DISK, AREA_DISTANT, AREA_RECT, AREA_SPHERE, COS_ONE_SIDED  # noqa: F401
-from tracer.textures import textured_albedo
+from tracer.textures import hit_terms
 from tracer.vec import JIT, normalize3
 
 #: POV-Ray's test for a light on the far side of the surface.
@@ -183,7 +183,8 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
     unshadowed ambient term rho * Lbar joins the diffuse sum (so it is weighted by opacity, as
     POV-Ray's ambient is by 1 - transmit). textures: None, or `tracer.textures.TextureData`, with
     the hit's packed triangle `tri` (-1 for an analytic shape) and barycentrics (b1, b2) to look
-    the albedo up. Returns (r, g, b, shadow rays traced).
+    up the mapped inputs (`tracer.textures.hit_terms`: albedo, highlight, emission, normal).
+    Returns (r, g, b, shadow rays traced).
     """
     opacity = mats[mat, M_OPACITY]
     dr = mats[mat, M_EMISSION + 0]
@@ -193,7 +194,8 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
     n_exp = mats[mat, M_EXP]
     ar, ag, ab = mats[mat, M_ALBEDO + 0], mats[mat, M_ALBEDO + 1], mats[mat, M_ALBEDO + 2]
     if textures is not None:
-        ar, ag, ab = textured_albedo(textures, mat, tri, b1, b2, ar, ag, ab)
+        ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz = hit_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp,
+                                                                  dr, dg, db, nx, ny, nz)
     spec_r = 0.0
     spec_g = 0.0
     spec_b = 0.0

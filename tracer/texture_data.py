@@ -1,9 +1,9 @@
 """Image textures, the scene's side: which textures are drawn, their texels, the kernel argument `textures`.
 
-Scale, bias and the clip at 0 are applied to the texels here, once (docs/shading.md, Textures), so
-the kernel only wraps and interpolates and POV-Ray, which interpolates the exported texels
-(`pov_export.textures`), sees the same numbers. No Numba here: the exporter imports this module;
-the kernel's lookup is `tracer.textures`.
+Scale, bias and the clip at 0 (not for a signed row: a normal map) are applied to the texels here,
+once (docs/shading.md, Textures), so the kernel only transforms st, wraps and interpolates, and
+POV-Ray, which interpolates the exported texels (`pov_export.textures`), sees the same numbers. No
+Numba here: the exporter imports this module; the kernel's lookup is `tracer.textures`.
 """
 
 from __future__ import annotations
@@ -12,32 +12,54 @@ from collections import namedtuple
 
 import numpy as np
 
-from tracer.scene import Scene
+from tracer.material_terms import texture_inputs
+from tracer.scene import MAP_COUNT, Scene
 
 #: pixels (P,3) all textures' texels (scale, bias, clip applied), row-major from the top row;
 #: off/width/height (N,) where texture k starts and its size; wrap (N,2) int32 (s, t);
-#: border (N,3) the texel outside a black-wrapped image; m_tex (M,) texture of each material (-1);
-#: m_factor (M,) what multiplies the texel into rho; tri_uv (T,3,2) packed triangles' corner uvs;
-#: tri_has_uv (T,) uint8.
-TextureData = namedtuple("TextureData", "pixels off width height wrap border m_tex m_factor tri_uv tri_has_uv")
+#: border (N,3) the texel outside a black-wrapped image; xform (N,6) the st transform
+#: (a00, a01, a02, a10, a11, a12): st' = (a00 s + a01 t + a02, a10 s + a11 t + a12);
+#: m_tex (M, MAP_COUNT) int32 kernel texture of each material's input (-1 none), m_any (M,) uint8
+#: whether a material has any; m_in (M, T_COLS) its raw inputs (`tracer.columns`); tri_uv (T,3,2)
+#: packed triangles' corner uvs; tri_has_uv (T,) uint8; tri_tan (T,3,6) world tangent and
+#: bitangent at each corner (zeros without a normal map: `tracer.texture_data.corner_tangents`).
+TextureData = namedtuple("TextureData", "pixels off width height wrap border xform m_tex m_any m_in "
+                                        "tri_uv tri_has_uv tri_tan")
+
+
+def drawn_uv_prototypes(scene: Scene):
+    """(prototype index, prototype) of every drawn mesh prototype with texture coordinates."""
+    drawn = set(int(p) for p in scene.meshes.prototype)
+    return [(i, p) for i, p in enumerate(scene.meshes.prototypes) if i in drawn and len(p.corner_uvs)]
 
 
 def used_textures(scene: Scene) -> np.ndarray:
-    """Sorted texture rows that some drawn mesh triangle with texture coordinates samples."""
-    dt = scene.materials.diffuse_texture
-    drawn = set(int(p) for p in scene.meshes.prototype)
+    """Sorted texture rows that some drawn mesh triangle with texture coordinates samples (any input)."""
+    maps = scene.materials.maps
     used = set()
-    for i, proto in enumerate(scene.meshes.prototypes):
-        if i in drawn and len(proto.corner_uvs):
-            t = dt[proto.material]
-            used.update(int(k) for k in np.unique(t[t >= 0]))
+    for _, proto in drawn_uv_prototypes(scene):
+        t = maps[np.unique(proto.material)]
+        used.update(int(k) for k in np.unique(t[t >= 0]))
     return np.array(sorted(used), dtype=np.int64)
 
 
+def transformed_uvs(scene: Scene, k: int, uv: np.ndarray) -> np.ndarray:
+    """Texture coordinates (..., 2) as texture row k looks them up (its UsdTransform2d applied)."""
+    a = scene.textures.uv_transform[k]
+    return uv @ a[:, :2].T + a[:, 2]
+
+
 def texel_table(scene: Scene, k: int) -> np.ndarray:
-    """Texture k's texels as the kernel reads them: max(pixels * scale + bias, 0), (H,W,3)."""
+    """Texture k's texels as the kernel reads them: pixels * scale + bias, clipped at 0 unless signed, (H,W,3)."""
     tx = scene.textures
-    return np.maximum(tx.pixels[k] * tx.scale[k] + tx.bias[k], 0.0)
+    texels = tx.pixels[k] * tx.scale[k] + tx.bias[k]
+    return texels if tx.signed[k] else np.maximum(texels, 0.0)
+
+
+def border_texel(scene: Scene, k: int) -> np.ndarray:
+    """The texel outside a black-wrapped image: black, then the bias (clipped unless signed)."""
+    tx = scene.textures
+    return tx.bias[k].copy() if tx.signed[k] else np.maximum(tx.bias[k], 0.0)
 
 
 def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | None = None):
@@ -54,15 +76,10 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
         sources = []
         pack(scene, None, sources)
     tx = scene.textures
-    n_mat = len(scene.materials)
-    m_tex = np.full(n_mat, -1, dtype=np.int32)
     remap = {int(k): r for r, k in enumerate(used)}
-    for i, k in enumerate(scene.materials.diffuse_texture):
-        if int(k) in remap:
-            m_tex[i] = remap[int(k)]
-    metallic = scene.materials.metallic.clip(0.0, 1.0)
-    m_factor = np.where(scene.materials.use_specular_workflow, 1.0, 1.0 - metallic)
-    parts, off, width, height, wrap, border = [], [], [], [], [], []
+    maps = scene.materials.maps
+    m_tex = np.array([[remap.get(int(k), -1) for k in row] for row in maps], dtype=np.int32).reshape(-1, MAP_COUNT)
+    parts, off, width, height, wrap, border, xform = [], [], [], [], [], [], []
     start = 0
     for k in used:
         texels = texel_table(scene, int(k))
@@ -70,30 +87,37 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
         parts.append(texels.reshape(-1, 3))
         off.append(start), width.append(w), height.append(h)
         wrap.append((int(tx.wrap_s[k]), int(tx.wrap_t[k])))
-        border.append(np.maximum(tx.bias[k], 0.0))
+        border.append(border_texel(scene, int(k)))
+        xform.append(tx.uv_transform[k].reshape(6))
         start += h * w
     if not parts:   # force: one black texel nobody samples
         parts, off, width, height, wrap, border = [np.zeros((1, 3))], [0], [1], [1], [(0, 0)], [np.zeros(3)]
-    # per packed triangle: its prototype's corner uvs, in the BVH's order
-    uv_parts, has_parts = [], []
-    for proto, src in zip(scene.meshes.prototypes, sources):
-        if len(proto.corner_uvs):
-            uv_parts.append(proto.corner_uvs[src])
-            has_parts.append(np.ones(len(src), dtype=np.uint8))
-        else:
-            uv_parts.append(np.zeros((len(src), 3, 2)))
-            has_parts.append(np.zeros(len(src), dtype=np.uint8))
-    n_tri = len(packed.tri_v)
-    tri_uv = np.concatenate(uv_parts) if uv_parts else np.zeros((0, 3, 2))
-    tri_has = np.concatenate(has_parts) if has_parts else np.zeros(0, dtype=np.uint8)
-    if len(tri_uv) != n_tri:
-        raise ValueError(f"textures: {len(tri_uv)} triangle uvs for {n_tri} packed triangles (stale sources?)")
-    if n_tri == 0:
-        tri_uv, tri_has = np.zeros((1, 3, 2)), np.zeros(1, dtype=np.uint8)
+        xform = [np.eye(2, 3).reshape(6)]
+    tri_uv, tri_has, tri_tan = _triangle_tables(scene, packed, sources, m_tex)
     return TextureData(
         pixels=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
         off=np.array(off, dtype=np.int64), width=np.array(width, dtype=np.int64),
         height=np.array(height, dtype=np.int64), wrap=np.array(wrap, dtype=np.int32).reshape(-1, 2),
-        border=np.array(border, dtype=np.float64).reshape(-1, 3), m_tex=m_tex,
-        m_factor=np.ascontiguousarray(m_factor, dtype=np.float64),
-        tri_uv=np.ascontiguousarray(tri_uv, dtype=np.float64), tri_has_uv=np.ascontiguousarray(tri_has))
+        border=np.array(border, dtype=np.float64).reshape(-1, 3),
+        xform=np.ascontiguousarray(np.array(xform, dtype=np.float64).reshape(-1, 6)), m_tex=m_tex,
+        m_any=np.ascontiguousarray((m_tex >= 0).any(axis=1), dtype=np.uint8),
+        m_in=np.ascontiguousarray(texture_inputs(scene.materials)),
+        tri_uv=tri_uv, tri_has_uv=tri_has, tri_tan=tri_tan)
+
+
+def _triangle_tables(scene: Scene, packed, sources: list, m_tex: np.ndarray):
+    """Per packed triangle, in the BVH's order: corner uvs, whether it has them, corner tangent frames."""
+    uv_parts, has_parts, tan_parts = [], [], []
+    for proto, src in zip(scene.meshes.prototypes, sources):
+        has = len(proto.corner_uvs) > 0
+        uv_parts.append(proto.corner_uvs[src] if has else np.zeros((len(src), 3, 2)))
+        has_parts.append(np.full(len(src), int(has), dtype=np.uint8))
+        tan_parts.append(np.zeros((len(src), 3, 6)))
+    n_tri = len(packed.tri_v)
+    tri_uv = np.concatenate(uv_parts) if uv_parts else np.zeros((0, 3, 2))
+    if len(tri_uv) != n_tri:
+        raise ValueError(f"textures: {len(tri_uv)} triangle uvs for {n_tri} packed triangles (stale sources?)")
+    if n_tri == 0:
+        return np.zeros((1, 3, 2)), np.zeros(1, dtype=np.uint8), np.zeros((1, 3, 6))
+    return (np.ascontiguousarray(tri_uv, dtype=np.float64), np.ascontiguousarray(np.concatenate(has_parts)),
+            np.ascontiguousarray(np.concatenate(tan_parts), dtype=np.float64))

@@ -1,19 +1,22 @@
-"""Image textures on meshes: the bilinear texel lookup the kernel compiles (the argument: `tracer.texture_data`).
+"""Image textures on meshes: the texel lookup and the per-hit shading terms the kernel compiles
+(the argument: `tracer.texture_data`).
 
-What: a material whose diffuseColor is driven by a UsdUVTexture takes its albedo, at a mesh
-hit, from the texture at the hit's texture coordinates (docs/shading.md, Textures):
+What: a material whose inputs are driven by UsdUVTextures (`Materials.maps`) takes them, at a
+mesh hit, from the textures at the hit's texture coordinates (docs/shading.md, Textures):
 
-    uv = b0 uv0 + b1 uv1 + b2 uv2          (the triangle's corner uvs, barycentrics of the hit)
-    x = u W - 1/2,  y = (1 - v) H - 1/2    (texel centres at (i + 1/2)/W; st (0,0) = bottom-left)
+    st = b0 st0 + b1 st1 + b2 st2           (the triangle's corner uvs, barycentrics of the hit)
+    (u, v) = A st + t                       (the texture's UsdTransform2d; identity without one)
+    x = u W - 1/2,  y = (1 - v) H - 1/2     (texel centres at (i + 1/2)/W; st (0,0) = bottom-left)
     texel(i, j) = max(pixel(wrap_s(i), wrap_t(j)) * scale + bias, 0)   (black wrap outside: max(bias, 0))
-    rho = factor * bilinear(texel, x, y)   (factor: 1 - metallic, or 1 in the specular workflow)
+
+then `hit_terms` combines them as `tracer.material_terms` combines the constants.
 
 Why a separate argument: the kernel's specialisation convention (one argument, None when the
 scene has no texture on a mesh with texture coordinates, so that code is pruned at compile time).
-Scale, bias and the clip at 0 are applied to the texels once, by `tracer.texture_data`, so the kernel only wraps and
-interpolates, and POV-Ray (which interpolates the exported, already scaled texels) sees the same
-numbers. Analytic shapes and meshes without texture coordinates keep the material's constant
-albedo (`Materials.diffuse`, which usd_io sets to the texture's fallback).
+Scale, bias and the clip at 0 are applied to the texels once, by `tracer.texture_data`, so the kernel only
+transforms, wraps and interpolates, and POV-Ray (which interpolates the exported, already scaled
+texels) sees the same numbers. Analytic shapes and meshes without texture coordinates keep the
+material's constants (which usd_io sets to each texture's fallback).
 """
 
 from __future__ import annotations
@@ -23,7 +26,10 @@ import math
 import numpy as np
 from numba import njit
 
-from tracer.scene import WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR
+from tracer.columns import T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF
+from tracer.material_terms import MAX_HIGHLIGHT_EXPONENT, MIN_ROUGHNESS
+from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_ROUGHNESS, MAP_SPECULAR, WRAP_BLACK, WRAP_CLAMP,
+                          WRAP_MIRROR)
 # The scene's side (no Numba: pov_export reads it too), re-exported for the kernel's callers.
 from tracer.texture_data import TextureData, kernel_textures, texel_table, used_textures  # noqa: F401
 from tracer.vec import JIT
@@ -43,8 +49,12 @@ def wrap_index(i, n, mode):
 
 
 @njit(**JIT)
-def sample(T, k, u, v):
-    """Bilinear texel of texture row k at (u, v): (r, g, b), texel centres at ((i + 1/2)/W, 1 - (j + 1/2)/H)."""
+def sample(T, k, s, t):
+    """Bilinear texel of kernel texture k at texture coordinates (s, t), its st transform applied:
+    (r, g, b), texel centres at ((i + 1/2)/W, 1 - (j + 1/2)/H)."""
+    a = T.xform[k]
+    u = a[0] * s + a[1] * t + a[2]
+    v = a[3] * s + a[4] * t + a[5]
     w = T.width[k]
     h = T.height[k]
     x = u * w - 0.5
@@ -79,19 +89,58 @@ def sample(T, k, u, v):
     return r, g, b
 
 
+@njit(inline="always", **JIT)
+def highlight_exponent(roughness):
+    """`tracer.material_terms.highlight_exponent` for one value: n = 2/alpha^2 - 2, alpha = r^2, capped."""
+    r = max(roughness, MIN_ROUGHNESS)
+    alpha = r * r
+    return min(max(2.0 / (alpha * alpha) - 2.0, 1.0), MAX_HIGHLIGHT_EXPONENT)
+
+
 @njit(**JIT)
-def textured_albedo(T, mat, tri, b1, b2, ar, ag, ab):
-    """The albedo at a hit on packed triangle `tri` (-1: not a mesh) with barycentrics (b1, b2):
-    the texture's, if material `mat` has one and the triangle has uvs, else (ar, ag, ab)."""
-    if tri < 0:
-        return ar, ag, ab
-    k = T.m_tex[mat]
-    if k < 0 or T.tri_has_uv[tri] == 0:
-        return ar, ag, ab
+def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz):
+    """The shading terms at a hit on packed triangle `tri` (-1: not a mesh) with barycentrics (b1, b2)
+    where material `mat`'s texture maps apply (a mesh with uvs), else the constants given: albedo,
+    highlight ks and exponent, emission, shading normal. docs/shading.md, Textures: the formulas of
+    `tracer.material_terms` on the hit's inputs; F0 keeps the constant diffuseColor."""
+    if tri < 0 or T.m_any[mat] == 0 or T.tri_has_uv[tri] == 0:
+        return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
     uv = T.tri_uv[tri]
     b0 = 1.0 - b1 - b2
-    u = b0 * uv[0, 0] + b1 * uv[1, 0] + b2 * uv[2, 0]
-    v = b0 * uv[0, 1] + b1 * uv[1, 1] + b2 * uv[2, 1]
-    r, g, b = sample(T, k, u, v)
-    f = T.m_factor[mat]
-    return f * r, f * g, f * b
+    s = b0 * uv[0, 0] + b1 * uv[1, 0] + b2 * uv[2, 0]
+    t = b0 * uv[0, 1] + b1 * uv[1, 1] + b2 * uv[2, 1]
+    inp = T.m_in[mat]
+    slot = T.m_tex[mat]
+    spec_wf = inp[T_SPECWF] > 0.0
+    metallic = inp[T_METALLIC]
+    if slot[MAP_METALLIC] >= 0:
+        metallic = min(max(sample(T, slot[MAP_METALLIC], s, t)[0], 0.0), 1.0)
+    if slot[MAP_DIFFUSE] >= 0 or slot[MAP_METALLIC] >= 0:
+        dr, dg, db = inp[T_DIFFUSE], inp[T_DIFFUSE + 1], inp[T_DIFFUSE + 2]
+        if slot[MAP_DIFFUSE] >= 0:
+            dr, dg, db = sample(T, slot[MAP_DIFFUSE], s, t)
+        f = 1.0 if spec_wf else 1.0 - metallic
+        ar, ag, ab = f * dr, f * dg, f * db
+    if slot[MAP_EMISSIVE] >= 0:
+        er, eg, eb = sample(T, slot[MAP_EMISSIVE], s, t)
+    if slot[MAP_ROUGHNESS] >= 0 or slot[MAP_METALLIC] >= 0 or (spec_wf and slot[MAP_SPECULAR] >= 0):
+        rough = inp[T_ROUGHNESS]
+        if slot[MAP_ROUGHNESS] >= 0:
+            rough = sample(T, slot[MAP_ROUGHNESS], s, t)[0]
+        if spec_wf:
+            f0r, f0g, f0b = inp[T_SPECULAR], inp[T_SPECULAR + 1], inp[T_SPECULAR + 2]
+            if slot[MAP_SPECULAR] >= 0:
+                f0r, f0g, f0b = sample(T, slot[MAP_SPECULAR], s, t)
+                f0r, f0g, f0b = min(f0r, 1.0), min(f0g, 1.0), min(f0b, 1.0)
+        else:
+            m = metallic
+            d = inp[T_F0D]
+            cr = (1.0 - m) + m * inp[T_DIFFUSE]
+            cg = (1.0 - m) + m * inp[T_DIFFUSE + 1]
+            cb = (1.0 - m) + m * inp[T_DIFFUSE + 2]
+            f0r = (1.0 - m) * d * cr + m * cr
+            f0g = (1.0 - m) * d * cg + m * cg
+            f0b = (1.0 - m) * d * cb + m * cb
+        n_exp = highlight_exponent(rough)
+        ks = (f0r + f0g + f0b) / 3.0 * (n_exp + 2.0) / 8.0
+    return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz

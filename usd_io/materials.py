@@ -10,8 +10,9 @@ the prototype), one per distinct displayColor/displayOpacity, one `<default>`.
 Values: an authored input is read at the conversion's time (through connections
 to material interface inputs); an unauthored one takes the fallback the Sdr
 registry gives for UsdPreviewSurface, as does an input connected to another
-shader (warned), except diffuseColor driven by a UsdUVTexture (`usd_io.textures`): the
-material row then points at the texture, and its diffuse colour is the texture's fallback. A prim without a material uses
+shader (warned), except the inputs of `tracer.scene.MAP_INPUTS` driven by a UsdUVTexture
+(`usd_io.textures`): the material row's `maps` then point at the textures, and its constant
+inputs are the textures' fallbacks. A prim without a material uses
 its (possibly inherited) primvars:displayColor / displayOpacity, else the
 UsdPreviewSurface fallbacks (0.18 grey). Inputs the shading contract does not
 honour are warned when a material authors a value other than the fallback.
@@ -34,6 +35,7 @@ from functools import cache
 import numpy as np
 from pxr import Sdr, Usd, UsdGeom, UsdShade
 
+from tracer import scene as S
 from tracer.builder import SceneBuilder
 from usd_io import materialx, mtlx_surface, valuetypes
 from usd_io.report import Report, UsdLoadError
@@ -124,7 +126,7 @@ class MaterialTable:
         texture = -1 if image is None else self._textures.file_row(
             image.file, image.space, image.channel, image.wraps, (image.scale,) * 3, (0.0, 0.0, 0.0),
             image.name, values["diffuse"])
-        row = self._row(key, look.path, dict(values, diffuse_texture=texture) if texture >= 0 else values)
+        row = self._row(key, look.path, dict(values, maps={S.MAP_DIFFUSE: texture}) if texture >= 0 else values)
         if texture >= 0:
             self._uv_names[row] = image.varname
         return row
@@ -151,19 +153,26 @@ class MaterialTable:
                               "the default material", path, noun="material")
             self._rows[key] = self._default()
             return self._rows[key]
+        bindings = {name: self._textures.binding(shader, name, preview_fallback(name)) for name in S.MAP_INPUTS}
         for name in UNSUPPORTED_INPUTS:
             value, driven = self._resolve(shader, name)
+            if name == "normal" and bindings[name] is not None:
+                continue
             if driven or (value is not None and value != preview_fallback(name)):
                 self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
                                   noun="material")
-        binding = self._textures.binding(shader, "diffuseColor", preview_fallback("diffuseColor"))
-        values = _preview_values(lambda name: (binding.colour if binding and name == "diffuseColor"
+        values = _preview_values(lambda name: (bindings[name].colour if bindings.get(name)
                                                else self._input(shader, name, path)))
         values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
-        if binding is None or binding.row < 0:
+        maps = {slot: b.row for slot, b in enumerate(bindings[n] for n in S.MAP_INPUTS) if b and b.row >= 0}
+        if not maps:
             return self._row(key, path, values)
-        row = self._row(key, path, dict(values, diffuse_texture=binding.row))
-        self._uv_names[row] = binding.varname
+        row = self._row(key, path, dict(values, maps=maps))
+        names = [bindings[S.MAP_INPUTS[slot]].varname for slot in sorted(maps)]
+        if len(set(names)) > 1:
+            self._report.note(f"the textures read different primvars {sorted(set(names))}: primvars:{names[0]} "
+                              "is used for all", path, noun="material")
+        self._uv_names[row] = names[0]
         return row
 
     def _dispersion(self, material: Usd.Prim, shader: Usd.Prim, opacity: float) -> float:
@@ -211,7 +220,8 @@ class MaterialTable:
         value, driven = self._resolve(shader, name)
         if driven:
             self._report.note(f"UsdPreviewSurface input {name} is connected to a shader (only a UsdUVTexture "
-                              "on diffuseColor is supported): its fallback is used", material_path, noun="material")
+                              f"on {', '.join(S.MAP_INPUTS)} is supported): its fallback is used", material_path,
+                              noun="material")
         return preview_fallback(name) if value is None else value
 
     def _display(self, prim: Usd.Prim) -> int:

@@ -102,6 +102,7 @@ def Material "Tex"
         uniform token info:id = "UsdPreviewSurface"
         color3f inputs:diffuseColor.connect = </Looks/Tex/Image.outputs:rgb>
         color3f inputs:emissiveColor.connect = </Looks/Tex/Image.outputs:rgb>
+        float inputs:ior.connect = </Looks/Tex/Image.outputs:r>
         token outputs:surface
     }
     def Shader "Image"
@@ -109,14 +110,17 @@ def Material "Tex"
         uniform token info:id = "UsdUVTexture"
         asset inputs:file = @missing.png@
         float3 outputs:rgb
+        float outputs:r
     }
 }
 """) + bound("S", "Tex"))
     assert row(c, "/S")["diffuse"] == sdr("diffuseColor")
     assert row(c, "/S")["emissive"] == sdr("emissiveColor")
-    assert any("/Looks/Tex/Image" in w and "missing.png" in w for w in c.warnings)
-    # textures drive diffuseColor only: another connected input takes its fallback, warned
-    assert any("emissiveColor" in w and "diffuseColor" in w and "/Looks/Tex" in w for w in c.warnings)
+    # one warning for the file, though two inputs read it
+    assert sum("/Looks/Tex/Image" in w and "missing.png" in w for w in c.warnings) == 1
+    # ior takes no texture: connected, it takes its fallback, warned
+    assert row(c, "/S")["ior"] == sdr("ior")
+    assert any("input ior is connected to a shader" in w and "/Looks/Tex" in w for w in c.warnings)
 
 
 def test_non_preview_surface_warns_and_uses_the_default(load):

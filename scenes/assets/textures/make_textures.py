@@ -3,6 +3,8 @@
 checker.png   64x64 8-bit sRGB: 8x8 checks, the bottom-left check red (shows st (0,0) = bottom-left)
 tiles16.png   32x32 16-bit: a 4x4 tile pattern with thin grout lines (read with sourceColorSpace sRGB)
 panel.exr     64x64 float, linear: a colour ramp with rings and a frame (raw)
+roughness.png 64x64 8-bit grey: concentric rings of roughness 0.5 to 0.95 and a smooth (0.5) band
+              across the middle (scenes/tex_maps_plane.usda reads it raw, channel r)
 """
 
 from pathlib import Path
@@ -49,9 +51,19 @@ def panel() -> np.ndarray:
     return img.astype(np.float32)
 
 
+def roughness() -> np.ndarray:
+    y, x = np.mgrid[0:64, 0:64]
+    u, v = (x + 0.5) / 64, 1.0 - (y + 0.5) / 64
+    ring = 0.5 + 0.5 * np.cos(np.hypot(u - 0.5, v - 0.5) * 30.0)
+    rough = 0.5 + 0.45 * ring
+    rough[28:36, :] = 0.5
+    return np.repeat(np.round(rough * 255)[..., None], 3, axis=2).astype(np.uint8)
+
+
 if __name__ == "__main__":
     _write(HERE / "checker.png", checker(), oiio.UINT8)
     _write(HERE / "tiles16.png", tiles16(), oiio.UINT16)
     _write(HERE / "panel.exr", panel(), oiio.FLOAT)
-    for name in ("checker.png", "tiles16.png", "panel.exr"):
+    _write(HERE / "roughness.png", roughness(), oiio.UINT8)
+    for name in ("checker.png", "tiles16.png", "panel.exr", "roughness.png"):
         print(HERE / name, (HERE / name).stat().st_size, "bytes")

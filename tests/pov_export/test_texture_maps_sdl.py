@@ -1,0 +1,117 @@
+"""Texture maps on every input reach POV-Ray (docs/pov_mapping.md, Textures): colour maps as image_map
+pigments, scalar maps as a texture_map over their pigment_pattern, a UsdTransform2d as the pigment's
+matrix. Measured here against the tracer on a quad lit at 30 degrees, so N.H = cos 15 degrees and the
+highlight's exponent shows."""
+
+import re
+
+import numpy as np
+import pytest
+
+from pov_export import export_warnings, render_povray, scene_to_sdl
+from pov_export.textures import pattern_textures
+from povtest import needs_povray
+from tracer import scene as S
+from tracer.builder import SceneBuilder
+from tracer.render import render
+
+N = 32
+#: POV-Ray writes half-float EXR: 2^-11 relative, plus its single-precision image lookup.
+HALF = 2e-3
+
+
+def lit_quad(maps: dict, uv_transform=None, wrap=S.WRAP_REPEAT, **material):
+    """A unit quad seen head-on (orthographic, framing [0,1]^2), a distant light at 30 degrees, C = 1."""
+    b = SceneBuilder()
+    rows = {slot: b.texture(px, wrap, wrap, name=f"/Looks/M/{S.MAP_INPUTS[slot]}", uv_transform=uv_transform)
+            for slot, px in maps.items()}
+    kw = dict(diffuse=(0.3, 0.6, 0.9), specular=(0.04, 0.04, 0.04), use_specular_workflow=True, roughness=0.5)
+    kw.update(material)
+    m = b.material("/Looks/M", maps=rows, **kw)
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    b.mesh(pts, tri, m, corner_uvs=pts[tri][:, :, :2], name="/Quad")
+    b.distant_light((0, -0.5, -np.sqrt(0.75)), radiance=(np.pi,) * 3, angle=0.0)
+    cam = S.Camera(eye=[0.5, 0.5, 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
+                   projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
+    return b.build(cam, S.Settings(N, N, 1, 0))
+
+
+def grey(h, w, lo, hi, seed=7):
+    return np.repeat(np.random.default_rng(seed).uniform(lo, hi, (h, w, 1)), 3, axis=2)
+
+
+def colours(h=4, w=8, seed=5, lo=0.05, hi=0.95):
+    return np.random.default_rng(seed).uniform(lo, hi, (h, w, 3))
+
+
+def both(scene):
+    pov = render_povray(scene, threads=2)
+    return render(scene).image, pov.image
+
+
+def test_scalar_map_is_a_texture_map_over_its_normalised_pattern():
+    texels = grey(4, 4, 0.45, 0.9)
+    scene = lit_quad({S.MAP_ROUGHNESS: texels})
+    (pat,) = pattern_textures(scene).values()
+    assert pat.lo == pytest.approx(texels.min()) and pat.hi == pytest.approx(texels.max())
+    assert pat.image.pixels.min() == pytest.approx(0.0) and pat.image.pixels.max() == pytest.approx(1.0)
+    sdl = scene_to_sdl(scene)
+    assert re.search(rf'pigment_pattern {{ uv_mapping image_map {{ exr "{pat.image.filename}"', sdl)
+    assert len(re.findall(r"\[[0-9.e-]+ pigment \{", sdl)) == 33     # PATTERN_ENTRIES[1] finishes
+
+
+@needs_povray
+@pytest.mark.parametrize("slot,texels,material,tol", [
+    # roughness: the exponent between two of 33 entries is blended linearly (measured 3e-4 at most)
+    (S.MAP_ROUGHNESS, grey(4, 4, 0.45, 0.9), {}, 1e-3),
+    (S.MAP_METALLIC, grey(4, 4, 0.0, 1.0), {"use_specular_workflow": False, "roughness": 0.6}, 1e-3),
+    # the highlight is linear in specularColor's mean: exact but for half floats
+    (S.MAP_SPECULAR, colours(lo=0.0, hi=1.0), {"roughness": 0.6}, 0.0),
+    (S.MAP_EMISSIVE, colours(lo=0.0, hi=2.0), {"opacity": 0.7}, 0.0),
+])
+def test_povray_renders_the_mapped_input_as_the_tracer(slot, texels, material, tol):
+    ours, pov = both(lit_quad({slot: texels}, **material))
+    np.testing.assert_allclose(pov, ours, atol=HALF + tol, rtol=HALF)
+
+
+def rotation_scale_translation():
+    """A UsdTransform2d's [A | t]: scale 1.5, rotation 0.4 rad, translation (0.3, -0.2)."""
+    c, s = np.cos(0.4), np.sin(0.4)
+    return np.array([[1.5 * c, -1.5 * s, 0.3], [1.5 * s, 1.5 * c, -0.2]])
+
+
+@needs_povray
+def test_diffuse_and_emissive_maps_with_transparency_and_a_transform():
+    scene = lit_quad({S.MAP_DIFFUSE: colours(), S.MAP_EMISSIVE: colours(seed=9, hi=0.5)},
+                     uv_transform=rotation_scale_translation(), opacity=0.6)
+    assert "matrix <" in scene_to_sdl(scene)
+    ours, pov = both(scene)
+    np.testing.assert_allclose(pov, ours, atol=HALF, rtol=HALF)
+
+
+@needs_povray
+def test_diffuse_and_roughness_maps_with_a_transform():
+    scene = lit_quad({S.MAP_DIFFUSE: colours(), S.MAP_ROUGHNESS: grey(4, 8, 0.5, 0.9)},
+                     uv_transform=rotation_scale_translation(), opacity=0.6)
+    ours, pov = both(scene)
+    np.testing.assert_allclose(pov, ours, atol=HALF + 1e-3, rtol=HALF)
+
+
+@needs_povray
+def test_emission_over_a_scalar_map_falls_back_to_the_maps_mean_with_a_warning():
+    texels = grey(4, 4, 0.5, 0.9)
+    scene = lit_quad({S.MAP_ROUGHNESS: texels}, emissive=(0.1, 0.2, 0.0))
+    assert ("material /Looks/M: POV-Ray cannot layer emission over the texture_map of its roughness map: "
+            "the SDL uses each map's mean") in export_warnings(scene)
+    pov = render_povray(scene, threads=2)
+    flat = render(lit_quad({}, emissive=(0.1, 0.2, 0.0), roughness=float(texels[..., 0].mean()))).image
+    np.testing.assert_allclose(pov.image, flat, atol=HALF, rtol=HALF)
+
+
+@needs_povray
+def test_two_scalar_maps_nest_their_texture_maps():
+    scene = lit_quad({S.MAP_ROUGHNESS: grey(4, 4, 0.5, 0.9), S.MAP_METALLIC: grey(2, 4, 0.0, 1.0, seed=3)},
+                     use_specular_workflow=False)
+    ours, pov = both(scene)
+    np.testing.assert_allclose(pov, ours, atol=HALF + 2e-3, rtol=HALF)
