@@ -13,7 +13,8 @@ from collections import namedtuple
 import numpy as np
 
 from tracer.material_terms import texture_inputs
-from tracer.scene import MAP_COUNT, Scene
+from tracer.scene import MAP_COUNT, MAP_NORMAL, Scene
+from tracer.tangents import world_tangents
 
 #: pixels (P,3) all textures' texels (scale, bias, clip applied), row-major from the top row;
 #: off/width/height (N,) where texture k starts and its size; wrap (N,2) int32 (s, t);
@@ -22,7 +23,7 @@ from tracer.scene import MAP_COUNT, Scene
 #: m_tex (M, MAP_COUNT) int32 kernel texture of each material's input (-1 none), m_any (M,) uint8
 #: whether a material has any; m_in (M, T_COLS) its raw inputs (`tracer.columns`); tri_uv (T,3,2)
 #: packed triangles' corner uvs; tri_has_uv (T,) uint8; tri_tan (T,3,6) world tangent and
-#: bitangent at each corner (zeros without a normal map: `tracer.texture_data.corner_tangents`).
+#: bitangent at each corner (zeros without a normal map: `tracer.tangents.world_tangents`).
 TextureData = namedtuple("TextureData", "pixels off width height wrap border xform m_tex m_any m_in "
                                         "tri_uv tri_has_uv tri_tan")
 
@@ -107,12 +108,14 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
 
 def _triangle_tables(scene: Scene, packed, sources: list, m_tex: np.ndarray):
     """Per packed triangle, in the BVH's order: corner uvs, whether it has them, corner tangent frames."""
+    normal_mapped = m_tex[:, MAP_NORMAL] >= 0
     uv_parts, has_parts, tan_parts = [], [], []
-    for proto, src in zip(scene.meshes.prototypes, sources):
+    for k, (proto, src) in enumerate(zip(scene.meshes.prototypes, sources)):
         has = len(proto.corner_uvs) > 0
         uv_parts.append(proto.corner_uvs[src] if has else np.zeros((len(src), 3, 2)))
         has_parts.append(np.full(len(src), int(has), dtype=np.uint8))
-        tan_parts.append(np.zeros((len(src), 3, 6)))
+        mapped = has and len(src) and normal_mapped[proto.material].any()
+        tan_parts.append(world_tangents(scene, k)[src] if mapped else np.zeros((len(src), 3, 6)))
     n_tri = len(packed.tri_v)
     tri_uv = np.concatenate(uv_parts) if uv_parts else np.zeros((0, 3, 2))
     if len(tri_uv) != n_tri:

@@ -28,8 +28,8 @@ from numba import njit
 
 from tracer.columns import T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF
 from tracer.material_terms import MAX_HIGHLIGHT_EXPONENT, MIN_ROUGHNESS
-from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_ROUGHNESS, MAP_SPECULAR, WRAP_BLACK, WRAP_CLAMP,
-                          WRAP_MIRROR)
+from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
+                          WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR)
 # The scene's side (no Numba: pov_export reads it too), re-exported for the kernel's callers.
 from tracer.texture_data import TextureData, kernel_textures, texel_table, used_textures  # noqa: F401
 from tracer.vec import JIT
@@ -143,4 +143,37 @@ def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
             f0b = (1.0 - m) * d * cb + m * cb
         n_exp = highlight_exponent(rough)
         ks = (f0r + f0g + f0b) / 3.0 * (n_exp + 2.0) / 8.0
+    if slot[MAP_NORMAL] >= 0:
+        mx, my, mz = sample(T, slot[MAP_NORMAL], s, t)
+        nx, ny, nz = mapped_normal(T.tri_tan[tri], b0, b1, b2, mx, my, mz, nx, ny, nz)
     return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
+
+
+@njit(**JIT)
+def mapped_normal(tan, b0, b1, b2, mx, my, mz, nx, ny, nz):
+    """The shading normal n perturbed by the tangent-space normal (mx, my, mz): normalize(mx T + my B + mz n)
+    with T the corner tangents (tan (3,6): T, B per corner) interpolated and made orthogonal to n, and
+    B = sign (n x T), the sign of the interpolated bitangent (MikkTSpace's per-pixel reconstruction).
+    n unchanged where the frame or the result is degenerate (no uvs, a black texel)."""
+    tx = b0 * tan[0, 0] + b1 * tan[1, 0] + b2 * tan[2, 0]
+    ty = b0 * tan[0, 1] + b1 * tan[1, 1] + b2 * tan[2, 1]
+    tz = b0 * tan[0, 2] + b1 * tan[1, 2] + b2 * tan[2, 2]
+    bx = b0 * tan[0, 3] + b1 * tan[1, 3] + b2 * tan[2, 3]
+    by = b0 * tan[0, 4] + b1 * tan[1, 4] + b2 * tan[2, 4]
+    bz = b0 * tan[0, 5] + b1 * tan[1, 5] + b2 * tan[2, 5]
+    d = tx * nx + ty * ny + tz * nz
+    tx, ty, tz = tx - d * nx, ty - d * ny, tz - d * nz
+    lt = math.sqrt(tx * tx + ty * ty + tz * tz)
+    if lt == 0.0:
+        return nx, ny, nz
+    tx, ty, tz = tx / lt, ty / lt, tz / lt
+    cx, cy, cz = ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
+    if cx * bx + cy * by + cz * bz < 0.0:
+        cx, cy, cz = -cx, -cy, -cz
+    px = mx * tx + my * cx + mz * nx
+    py = mx * ty + my * cy + mz * ny
+    pz = mx * tz + my * cz + mz * nz
+    lp = math.sqrt(px * px + py * py + pz * pz)
+    if lp == 0.0:
+        return nx, ny, nz
+    return px / lp, py / lp, pz / lp

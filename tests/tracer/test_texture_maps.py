@@ -118,3 +118,86 @@ def test_scene_names_the_input_of_a_map_out_of_range():
     cam = S.Camera(eye=[0, 0, 5], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1])
     with pytest.raises(S.SceneError, match="material /Bad: roughness texture index 2 out of range"):
         b.build(cam)
+
+
+# -- normal maps ------------------------------------------------------------------------------
+
+def _lit_from(direction, maps, uv_rotate=False, xform=None, **material):
+    """The quad with one map set, lit by a distant light *from* `direction` (C = 1); uv_rotate: st = (y, -x)."""
+    b = SceneBuilder()
+    rows = {slot: b.texture(px, S.WRAP_REPEAT, S.WRAP_REPEAT, signed=slot == S.MAP_NORMAL) for slot, px in maps.items()}
+    m = b.material("/Looks/N", maps=rows, diffuse=(0.5, 0.5, 0.5), specular=(0.04,) * 3, use_specular_workflow=True,
+                   roughness=0.5, **material)
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    uv = pts[tri][:, :, :2]
+    if uv_rotate:
+        uv = np.stack([uv[..., 1], -uv[..., 0]], axis=-1)
+    proto = b.prototype(pts, tri, np.full(2, m), corner_uvs=uv, name="/Quad")
+    b.instance(proto, np.eye(4) if xform is None else xform, "/Quad")
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    b.distant_light(-d, radiance=(np.pi,) * 3, angle=0.0)
+    cam = S.Camera(eye=[0.5, 0.5, 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
+                   projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
+    if xform is not None:
+        cam = S.Camera(eye=[*(xform @ [0.5, 0.5, 0, 1])[:2], 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
+                       projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
+    return b.build(cam, S.Settings(N, N, 1, 0))
+
+
+def _texel(x, y, z):
+    return np.broadcast_to(np.array([x, y, z], float), (2, 2, 3)).copy()
+
+
+def _shaded(scene, n, light):
+    """rho (n.L) + ks (n.H)^n_exp for a unit normal n, light from `light`, viewer along +z."""
+    t = material_terms(scene.materials)
+    l_ = np.asarray(light, float) / np.linalg.norm(light)
+    h = (l_ + [0, 0, 1]) / np.linalg.norm(l_ + [0, 0, 1])
+    return t.albedo[0] * max(n @ l_, 0.0) + t.highlight[0] * max(n @ h, 0.0) ** t.exponent[0]
+
+
+A = np.radians(40.0)
+TILT_S, TILT_T = (np.sin(A), 0.0, np.cos(A)), (0.0, np.sin(A), np.cos(A))
+
+
+def test_a_flat_normal_map_changes_no_pixel():
+    light = (0.3, 0.2, 1.0)
+    plain = render(_lit_from(light, {})).image
+    flat = render(_lit_from(light, {S.MAP_NORMAL: _texel(0, 0, 1)})).image
+    np.testing.assert_allclose(flat, plain, atol=1e-15)
+
+
+@pytest.mark.parametrize("texel,light,normal", [
+    (TILT_S, (1.0, 0.0, 1.0), TILT_S),            # +x of tangent space is +s: here world +x
+    (TILT_T, (0.0, 1.0, 1.0), TILT_T),            # +y is +t: world +y
+    ((-np.sin(A), 0.0, np.cos(A)), (1.0, 0.0, 1.0), (-np.sin(A), 0.0, np.cos(A))),
+])
+def test_a_tilted_texel_turns_the_normal_along_the_tangent_frame(texel, light, normal):
+    scene = _lit_from(light, {S.MAP_NORMAL: _texel(*texel)})
+    img = render(scene).image
+    np.testing.assert_allclose(img[16, 16], _shaded(scene, np.array(normal), light), rtol=1e-12)
+
+
+def test_the_tangent_follows_the_uvs_and_the_instance():
+    # st = (y, -x): +s is world +y, so a texel tilted along +s tilts the normal toward +y
+    light = (0.0, 1.0, 1.0)
+    scene = _lit_from(light, {S.MAP_NORMAL: _texel(*TILT_S)}, uv_rotate=True)
+    np.testing.assert_allclose(render(scene).image[16, 16], _shaded(scene, np.array(TILT_T), light), rtol=1e-12)
+    # the instance turned 90 degrees about z: +s (object +x) is world +y
+    turn = np.array([[0.0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    scene = _lit_from(light, {S.MAP_NORMAL: _texel(*TILT_S)}, xform=turn)
+    np.testing.assert_allclose(render(scene).image[16, 16], _shaded(scene, np.array(TILT_T), light), rtol=1e-12)
+
+
+def test_mikktspace_frames_of_a_quad_and_of_mirrored_uvs():
+    from tracer.tangents import corner_tangents
+    pts = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+    uv = pts[tri][:, :, :2]
+    proto = S.MeshPrototype(pts, tri, np.zeros((0, 3, 3)), uv, np.zeros(2, np.int32), "/Q")
+    frames = corner_tangents(proto).reshape(-1, 6)
+    np.testing.assert_allclose(frames, np.tile([1, 0, 0, 0, 1, 0], (6, 1)), atol=1e-15)
+    mirrored = S.MeshPrototype(pts, tri, np.zeros((0, 3, 3)), uv * [-1, 1], np.zeros(2, np.int32), "/Q")
+    frames = corner_tangents(mirrored).reshape(-1, 6)
+    np.testing.assert_allclose(frames, np.tile([-1, 0, 0, 0, 1, 0], (6, 1)), atol=1e-15)
