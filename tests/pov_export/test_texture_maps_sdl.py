@@ -115,3 +115,10 @@ def test_two_scalar_maps_nest_their_texture_maps():
                      use_specular_workflow=False)
     ours, pov = both(scene)
     np.testing.assert_allclose(pov, ours, atol=HALF + 2e-3, rtol=HALF)
+
+
+def test_a_normal_map_is_not_in_the_sdl_and_the_export_says_so():
+    scene = lit_quad({S.MAP_NORMAL: np.full((2, 2, 3), (0.3, 0.0, 0.95))})
+    assert ("material /Looks/M: its normal map is not expressed in SDL (POV-Ray shades with the mesh's own "
+            "normals)") in export_warnings(scene)
+    assert "image_map" not in scene_to_sdl(scene) and "normal {" not in scene_to_sdl(scene)

@@ -5,6 +5,8 @@ tiles16.png   32x32 16-bit: a 4x4 tile pattern with thin grout lines (read with 
 panel.exr     64x64 float, linear: a colour ramp with rings and a frame (raw)
 roughness.png 64x64 8-bit grey: concentric rings of roughness 0.5 to 0.95 and a smooth (0.5) band
               across the middle (scenes/tex_maps_plane.usda reads it raw, channel r)
+normal.png    64x64 8-bit tangent-space normal map: a 4x4 grid of round bumps, (n + 1) / 2 per channel
+              (read raw with scale 2, bias -1: scenes/tex_normal_plane.usda)
 """
 
 from pathlib import Path
@@ -60,10 +62,23 @@ def roughness() -> np.ndarray:
     return np.repeat(np.round(rough * 255)[..., None], 3, axis=2).astype(np.uint8)
 
 
+def normal() -> np.ndarray:
+    y, x = np.mgrid[0:64, 0:64]
+    u, v = (x + 0.5) / 64, 1.0 - (y + 0.5) / 64
+    du, dv = (u * 4) % 1.0 - 0.5, (v * 4) % 1.0 - 0.5   # offsets from the bump centres, in cells
+    r2 = du * du + dv * dv
+    inside = r2 < 0.16
+    # height h = 0.16 - r2 inside each cap: slopes dh/du = -2 du, dh/dv = -2 dv (cells), scaled
+    n = np.stack([np.where(inside, 2.5 * du, 0.0), np.where(inside, 2.5 * dv, 0.0), np.ones_like(du)], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.round((n + 1.0) * 0.5 * 255).astype(np.uint8)
+
+
 if __name__ == "__main__":
     _write(HERE / "checker.png", checker(), oiio.UINT8)
     _write(HERE / "tiles16.png", tiles16(), oiio.UINT16)
     _write(HERE / "panel.exr", panel(), oiio.FLOAT)
     _write(HERE / "roughness.png", roughness(), oiio.UINT8)
-    for name in ("checker.png", "tiles16.png", "panel.exr", "roughness.png"):
+    _write(HERE / "normal.png", normal(), oiio.UINT8)
+    for name in ("checker.png", "tiles16.png", "panel.exr", "roughness.png", "normal.png"):
         print(HERE / name, (HERE / name).stat().st_size, "bytes")
