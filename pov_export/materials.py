@@ -34,10 +34,14 @@ import numpy as np
 
 from pov_export.literals import num, rgb, vec
 from pov_export.names import NameTable, comment
-from pov_export.textures import PATTERN_SLOTS, exported_textures, pattern_textures, scalar_map_slots
+from pov_export.textures import PATTERN_SLOTS, cutout_slot, exported_textures, pattern_textures, scalar_map_slots
 from tracer.dispersion import DISPERSION_EPSILON
-from tracer.material_terms import MaterialTerms, material_terms, row_terms
-from tracer.scene import MAP_DIFFUSE, MAP_EMISSIVE, MAP_SPECULAR, Scene
+from tracer.material_terms import MaterialTerms, cut_everywhere, material_terms, row_terms
+from tracer.scene import MAP_DIFFUSE, MAP_EMISSIVE, MAP_OPACITY, MAP_SPECULAR, Scene
+
+#: A surface that is not there: what a cut-out is where its opacity is below the threshold. Transmit 1
+#: lets camera and shadow rays through unchanged (no interior: no refraction).
+CLEAR = "pigment { rgbt 1 } finish { ambient 0 diffuse 0 }"
 
 #: texture_map entries per scalar map, by how many scalar maps a material has (nested when two).
 PATTERN_ENTRIES = {1: 33, 2: 17}
@@ -69,11 +73,13 @@ def declare_materials(scene: Scene, names: NameTable) -> tuple[str, list[Materia
     images = exported_textures(scene)
     patterns = pattern_textures(scene)
     mats = scene.materials
+    gone = cut_everywhere(mats)   # cut-outs whose constant opacity removes them where no map applies
     blocks, refs = [], []
     for i, source in enumerate(mats.names):
         tex = names.identifier("T", source)
         interior = names.identifier("I", source) if terms.transparent[i] else None
-        lines = [f"// material {comment(source)}", f"#declare {tex} = {_texture(terms, i, ambient)};"]
+        plain = f"texture {{ {CLEAR} }}" if gone[i] else _texture(terms, i, ambient)
+        lines = [f"// material {comment(source)}", f"#declare {tex} = {plain};"]
         uv_tex = None
         mapped = _mapped_texture(scene, terms, i, images, patterns, ambient)
         if mapped is not None:
@@ -115,10 +121,14 @@ def _mapped_texture(scene: Scene, terms: MaterialTerms, i: int, images: dict, pa
     glow = images.get(int(mats.maps[i, MAP_EMISSIVE]))
     scalars = [(patterns[(int(mats.maps[i, slot]), slot)], slot) for slot in scalar_map_slots(scene, i)
                if (int(mats.maps[i, slot]), slot) in patterns]
-    if image is None and glow is None and not scalars:
+    cut = patterns.get((int(mats.maps[i, MAP_OPACITY]), MAP_OPACITY)) if cutout_slot(scene, i) else None
+    if image is None and glow is None and not scalars and cut is None:
         return None
+    if cut is None and cut_everywhere(mats)[i]:
+        return None      # no surface where no opacity map applies: `T_<name>` is CLEAR
     op, e = float(terms.opacity[i]), terms.emission[i]
-    layered = op > 0 and (glow is not None or np.any(e > 0))
+    # POV-Ray cannot layer over a patterned texture: a cut-out drops its emission (warned)
+    layered = op > 0 and (glow is not None or np.any(e > 0)) and cut is None
     fixed = {}
     if layered and scalars:   # POV-Ray cannot layer over a patterned texture: the maps' means (warned)
         fixed = {PATTERN_SLOTS[slot]: ((p.mean,) * 3 if slot == MAP_SPECULAR else p.mean) for p, slot in scalars}
@@ -149,7 +159,7 @@ def _mapped_texture(scene: Scene, terms: MaterialTerms, i: int, images: dict, pa
             entries.append(f"[{num(j / (n - 1))} {body(level + 1, dict(inputs, **{PATTERN_SLOTS[slot]: value}))}]")
         return f"{pattern.image.pattern()} texture_map {{ {' '.join(entries)} }}"
 
-    base = f"texture {{ {body(0, fixed)} }}"
+    base = f"texture {{ {_cut_out(cut, float(mats.opacity_threshold[i]), body(0, fixed))} }}"
     if not layered:
         return base
     if glow is not None:
@@ -157,6 +167,17 @@ def _mapped_texture(scene: Scene, terms: MaterialTerms, i: int, images: dict, pa
     else:
         top = f"texture {{ pigment {{ rgbt {vec([*(2.0 * e), t])} }} finish {{ diffuse 0 emission 1 }} }}"
     return f"{base}\n  {top}"
+
+
+def _cut_out(cut, threshold: float, body: str) -> str:
+    """`body` where the opacity pattern `cut` is at least `threshold`, CLEAR below (a step in a texture_map
+    over the normalised opacity: the tracer's test of the bilinear opacity against the threshold)."""
+    if cut is None or cut.lo >= threshold:
+        return body
+    if cut.hi < threshold:
+        return CLEAR
+    f = num((threshold - cut.lo) / (cut.hi - cut.lo))
+    return f"{cut.image.pattern()} texture_map {{ [0 {CLEAR}] [{f} {CLEAR}] [{f} {body}] [1 {body}] }}"
 
 
 def _metallic(mats, i: int, inputs: dict) -> float:

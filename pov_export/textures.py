@@ -31,7 +31,8 @@ import numpy as np
 
 from pov_export.literals import num
 from tracer import scene as S
-from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
+from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_OPACITY, MAP_ROUGHNESS,
+                          MAP_SPECULAR,
                           WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR, WRAP_NAMES, Scene)
 from tracer.texture_data import border_texel, drawn_uv_prototypes, texel_table, transformed_uvs, used_textures
 
@@ -140,6 +141,11 @@ def exported_textures(scene: Scene) -> dict[int, ExportedTexture]:
             for k in (int(k) for k in used_textures(scene)) if k in colour}
 
 
+def cutout_slot(scene: Scene, i: int) -> bool:
+    """Whether material i is a cut-out with an opacity map (`tracer.cutouts`)."""
+    return bool(scene.materials.opacity_threshold[i] > 0 and scene.materials.maps[i, MAP_OPACITY] >= 0)
+
+
 def scalar_map_slots(scene: Scene, i: int) -> list[int]:
     """The scalar maps of material i that change its shading: roughness; metallic (metallic workflow);
     specularColor (specular workflow: its mean sets the highlight)."""
@@ -166,13 +172,13 @@ class PatternTexture:
 
 def scalar_texels(scene: Scene, k: int, slot: int) -> tuple[np.ndarray, float]:
     """(H, W) the values input `slot` takes at texture row k's texels, and outside a black-wrapped image:
-    roughness its channel; metallic clipped to [0, 1]; specularColor the mean of rgb clipped to 1."""
+    roughness and opacity their channel; metallic clipped to [0, 1]; specularColor the mean of rgb clipped to 1."""
     texels, border = texel_table(scene, k), border_texel(scene, k)
     if slot == MAP_SPECULAR:
         return np.minimum(texels, 1.0).mean(axis=2), float(np.minimum(border, 1.0).mean())
     if slot == MAP_METALLIC:
         return np.clip(texels[:, :, 0], 0.0, 1.0), float(np.clip(border[0], 0.0, 1.0))
-    return texels[:, :, 0], float(border[0])
+    return texels[:, :, 0], float(border[0])   # roughness; opacity (compared with the threshold as it is)
 
 
 def pattern_textures(scene: Scene) -> dict[tuple[int, int], PatternTexture]:
@@ -182,6 +188,8 @@ def pattern_textures(scene: Scene) -> dict[tuple[int, int], PatternTexture]:
     out = {}
     pairs = {(int(scene.materials.maps[i, slot]), slot) for i in range(len(scene.materials))
              for slot in scalar_map_slots(scene, i)}
+    pairs |= {(int(scene.materials.maps[i, MAP_OPACITY]), MAP_OPACITY) for i in range(len(scene.materials))
+              if cutout_slot(scene, i)}
     for k, slot in sorted(pairs):
         if k in used:
             values, border = scalar_texels(scene, k, slot)
@@ -223,7 +231,10 @@ def texture_warnings(scene: Scene) -> list[str]:
     for i, name in enumerate(mats.names):
         scalars = [S.MAP_INPUTS[slot] for slot in scalar_map_slots(scene, i) if int(mats.maps[i, slot]) in used]
         glows = int(mats.maps[i, MAP_EMISSIVE]) in used or np.any(mats.emissive[i] > 0)
-        if scalars and glows and mats.opacity[i] > 0:
+        if cutout_slot(scene, i) and int(mats.maps[i, MAP_OPACITY]) in used and glows:
+            out.append(f"material {name}: POV-Ray cannot layer emission over the texture_map of its cut-out: "
+                       "the SDL has no emission")
+        elif scalars and glows and mats.opacity[i] > 0:
             out.append(f"material {name}: POV-Ray cannot layer emission over the texture_map of its "
                        f"{' and '.join(scalars)} map: the SDL uses each map's mean")
         if int(mats.maps[i, MAP_NORMAL]) in used:

@@ -36,6 +36,7 @@ from numba import njit
 from tracer.borrow import borrowed, f32_bits, keep_alive
 from tracer.bvh import slab_axis
 from tracer.columns import M_OPACITY, M_TRANSPARENT
+from tracer.cutouts import CutOuts, cut_out, cut_record
 from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, ray_shear, shape_surface,
                               watertight)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
@@ -52,6 +53,9 @@ I_INV, I_XF, I_PARAMS, I_KIND, I_ROOT, I_MAT, I_COLS = 0, 12, 24, 28, 29, 30, 32
 T_NORMALS, T_SMOOTH, T_MAT, T_COLS = 0, 9, 10, 11
 
 Geometry = namedtuple("Geometry", "nodes order inst tri_v tri_s")
+#: The geometry of a scene with mapped cut-outs: `Geometry` and `tracer.cutouts.CutOuts`' arrays, flat
+#: (so `tracer.borrow` borrows every one); the traversal skips the hits `cutouts.cut_out` cuts.
+GeometryCut = namedtuple("GeometryCut", Geometry._fields + CutOuts._fields)
 
 
 # -- the record from the packed scene (plain numpy) --------------------------------------------
@@ -106,8 +110,9 @@ def geometry_record(P) -> Geometry:
     tri_s[:, T_NORMALS:T_NORMALS + 9] = P.tri_n.reshape(n_tri, 9)
     tri_s[:, T_SMOOTH] = P.tri_smooth
     tri_s[:, T_MAT] = P.tri_mat
-    return Geometry(nodes=nodes, order=np.ascontiguousarray(P.tlas_order, dtype=np.int32), inst=inst,
-                    tri_v=np.ascontiguousarray(P.tri_v.reshape(n_tri, 9), dtype=np.float64), tri_s=tri_s)
+    G = Geometry(nodes=nodes, order=np.ascontiguousarray(P.tlas_order, dtype=np.int32), inst=inst,
+                 tri_v=np.ascontiguousarray(P.tri_v.reshape(n_tri, 9), dtype=np.float64), tri_s=tri_s)
+    return G if P.cut is None else GeometryCut(*G, *P.cut)
 
 
 @njit(**JIT)
@@ -197,9 +202,10 @@ def _descend(nodes, stack, sp, base, left, ox, oy, oz, ix, iy, iz, tbest):
 
 
 @njit(**JIT)
-def blas_closest(nodes, tri_v, root, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
-    """Closest triangle under BLAS node `root` for an object-space ray: (t, triangle, b1, b2).
-    Near child first; uses stack rows [STACK, 2 STACK)."""
+def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
+    """Closest triangle under BLAS node `root` for an object-space ray: (t, triangle, b1, b2), the hits
+    `cut` cuts out skipped (`tracer.cutouts.cut_record`: None without cut-outs). Near child first;
+    uses stack rows [STACK, 2 STACK)."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     best = -1
@@ -215,7 +221,7 @@ def blas_closest(nodes, tri_v, root, ox, oy, oz, dx, dy, dz, tmin, tbest, stack)
             first = nodes[node, 6]
             for tri in range(first, first + cnt):
                 t, b1, b2 = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tbest)
-                if t < tbest:
+                if t < tbest and not cut_out(cut, tri, b1, b2):
                     tbest = t
                     best = tri
                     bu = b1
@@ -254,8 +260,8 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
                 ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
                 kind = int(inst[obj, I_KIND])
                 if kind == MESH_OBJECT:
-                    t, tri, b1, b2 = blas_closest(nodes, G.tri_v, int(inst[obj, I_ROOT]), lox, loy, loz,
-                                                  ldx, ldy, ldz, tmin, best_t, stack)
+                    t, tri, b1, b2 = blas_closest(nodes, G.tri_v, cut_record(G), int(inst[obj, I_ROOT]), lox,
+                                                  loy, loz, ldx, ldy, ldz, tmin, best_t, stack)
                     if tri >= 0 and t < best_t:
                         best_t, best_obj, best_part, bu, bv = t, obj, tri, b1, b2
                 else:
@@ -297,9 +303,9 @@ def _next_leaf(nodes, stack, sp, base, ox, oy, oz, ix, iy, iz, tmax):
 
 
 @njit(**JIT)
-def _blas_any(nodes, tri_v, tri_s, mats, root, ox, oy, oz, dx, dy, dz, tmax, stack):
-    """Any triangle under `root` in (0, tmax): 2 = an opaque one (stop), 1 = only transparent ones
-    met, 0 = none. Uses stack rows [STACK, 2 STACK)."""
+def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax, stack):
+    """Any triangle under `root` in (0, tmax), the hits `cut` cuts out skipped: 2 = an opaque one (stop),
+    1 = only transparent ones met, 0 = none. Uses stack rows [STACK, 2 STACK)."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     seen = 0
@@ -311,8 +317,8 @@ def _blas_any(nodes, tri_v, tri_s, mats, root, ox, oy, oz, dx, dy, dz, tmax, sta
             return seen
         first = nodes[node, 6]
         for tri in range(first, first + nodes[node, 7]):
-            t, _, _ = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, 0.0, tmax)
-            if t < INF:
+            t, b1, b2 = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, 0.0, tmax)
+            if t < INF and not cut_out(cut, tri, b1, b2):
                 if not _transparent(mats, int(tri_s[tri, T_MAT])):
                     return 2
                 seen = 1
@@ -340,7 +346,7 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
             ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
             kind = int(inst[obj, I_KIND])
             if kind == MESH_OBJECT:
-                r = _blas_any(nodes, G.tri_v, G.tri_s, mats, int(inst[obj, I_ROOT]), lox, loy, loz,
+                r = _blas_any(nodes, G.tri_v, G.tri_s, cut_record(G), mats, int(inst[obj, I_ROOT]), lox, loy, loz,
                               ldx, ldy, ldz, tmax, stack)
             else:
                 t, _ = hit_shape_row(kind, inst, obj, lox, loy, loz, ldx, ldy, ldz, 0.0, tmax)

@@ -78,13 +78,13 @@ class SceneBuilder:
     def material(self, name: str = "", *, diffuse=(0.18, 0.18, 0.18), specular=(0.0, 0.0, 0.0),
                  use_specular_workflow=False, metallic=0.0, roughness=0.5, opacity=1.0,
                  ior=1.5, emissive=(0.0, 0.0, 0.0), diffuse_texture=-1,
-                 dispersion=1.0, maps=None) -> int:
+                 dispersion=1.0, maps=None, opacity_threshold=0.0) -> int:
         """Add a material (UsdPreviewSurface inputs, its defaults) and return its index.
 
         maps: {S.MAP_* slot: row of `texture()`} driving those inputs; diffuse_texture: the same for
         diffuseColor alone (-1 none). The constant input (`diffuse`, `roughness`, ...) is what is used
         where a texture cannot apply (no texture coordinates); dispersion: POV-Ray's violet/red ior
-        ratio, 1 = none."""
+        ratio, 1 = none; opacity_threshold: > 0 a cut-out (UsdPreviewSurface opacityThreshold)."""
         row = np.full(S.MAP_COUNT, -1, dtype=np.int64)
         row[S.MAP_DIFFUSE] = int(diffuse_texture)
         for slot, k in (maps or {}).items():
@@ -92,7 +92,7 @@ class SceneBuilder:
         self._materials.append(dict(diffuse=diffuse, specular=specular,
                                     use_specular_workflow=use_specular_workflow, metallic=metallic,
                                     roughness=roughness, opacity=opacity, ior=ior, emissive=emissive,
-                                    maps=row, dispersion=dispersion))
+                                    maps=row, dispersion=dispersion, opacity_threshold=float(opacity_threshold)))
         self._material_names.append(name or f"material{len(self._materials) - 1}")
         return len(self._materials) - 1
 
@@ -225,7 +225,8 @@ class SceneBuilder:
             opacity=[m["opacity"] for m in mats], ior=[m["ior"] for m in mats],
             emissive=[m["emissive"] for m in mats], names=self._material_names,
             maps=np.array([m["maps"] for m in mats]).reshape(-1, S.MAP_COUNT),
-            dispersion=[m["dispersion"] for m in mats])
+            dispersion=[m["dispersion"] for m in mats],
+            opacity_threshold=[m["opacity_threshold"] for m in mats])
         t = self._textures
         textures = S.Textures(
             pixels=tuple(x["pixels"] for x in t), wrap_s=[x["wrap_s"] for x in t],

@@ -61,7 +61,8 @@ def material_terms(materials: Materials) -> MaterialTerms:
     """Derive the shading coefficients of every material (docs/shading.md, section Materials)."""
     m = materials.metallic.clip(0.0, 1.0)[:, None]
     diffuse = materials.diffuse.clip(0.0, None)
-    opacity = materials.opacity.clip(0.0, 1.0)
+    # a cut-out is opaque wherever it is drawn (`cut_everywhere`: where its constant opacity removes it)
+    opacity = np.where(materials.opacity_threshold > 0, 1.0, materials.opacity.clip(0.0, 1.0))
     f0_dielectric = dielectric_f0(materials.ior)[:, None]
 
     # Metallic workflow, as Storm's previewSurface.glslfx: specColor = mix(1, albedo, metallic).
@@ -90,6 +91,12 @@ def material_terms(materials: Materials) -> MaterialTerms:
     )
 
 
+def cut_everywhere(materials: Materials) -> np.ndarray:
+    """(M,) cut-out materials (opacityThreshold > 0) whose constant opacity is below the threshold: no
+    surface wherever no opacity map applies (analytic shapes, meshes without uvs). Both renderers drop them."""
+    return (materials.opacity_threshold > 0) & (materials.opacity.clip(0.0, 1.0) < materials.opacity_threshold)
+
+
 def texture_inputs(materials: Materials) -> np.ndarray:
     """(M, T_COLS) the inputs, clipped as `material_terms` clips them, that a hit's texture maps are
     combined with (`tracer.textures.hit_terms` repeats the formulas above per hit)."""
@@ -109,7 +116,8 @@ def row_terms(materials: Materials, i: int, **inputs) -> MaterialTerms:
     """The terms of material i alone with some inputs (SceneBuilder keywords: roughness, metallic,
     specular) replaced: what a hit whose texture maps give those values is shaded with."""
     fields = {key: getattr(materials, key)[i:i + 1] for key in
-              ("diffuse", "specular", "use_specular_workflow", "metallic", "roughness", "opacity", "ior", "emissive")}
+              ("diffuse", "specular", "use_specular_workflow", "metallic", "roughness", "opacity", "ior", "emissive",
+               "opacity_threshold")}
     for key, value in inputs.items():
         fields[key] = np.broadcast_to(np.asarray(value, dtype=np.float64), fields[key].shape)
     return material_terms(Materials(names=(materials.names[i],), **fields))

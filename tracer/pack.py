@@ -17,7 +17,9 @@ from tracer import bvh
 from tracer.bounds import padded, shape_bounds, triangle_bounds, world_box
 from tracer.inside import inside_shape
 from tracer.light_terms import light_terms
-from tracer.material_terms import material_terms
+from tracer.cutouts import cutout_record
+from tracer.material_terms import cut_everywhere, material_terms
+from tracer.scene import MAP_OPACITY
 from tracer.meshfacts import ZERO_AREA, interior_material, is_closed, zero_area  # noqa: F401  (ZERO_AREA: re-exported)
 from tracer.scene import PERSPECTIVE, Scene
 
@@ -39,6 +41,8 @@ Packed = namedtuple("Packed", [
     "l_kind", "l_pos", "l_dir", "l_intensity", "l_irradiance", "l_fade",
     # camera: eye, right, up, forward (4,3) and focal, h_ap, v_ap, h_off, v_off, projection
     "cam_vecs", "cam_params",
+    # cut-outs with an opacity map (`tracer.cutouts.CutOuts`), or None
+    "cut",
 ])
 
 #: The transparent objects containing the camera rays' origins: K sets (outermost first) of object ids
@@ -63,10 +67,17 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
     if `warnings` is a list, one message per mesh that lost triangles is appended to it.
     If `sources` is a list, one (T_k,) array per prototype is appended to it: the prototype's own
     triangle index of each packed triangle, in packed order (per-triangle data of effects, e.g.
-    texture coordinates, follows the BVH's reordering through it)."""
+    texture coordinates, follows the BVH's reordering through it).
+    Cut-outs whose constant opacity is below their threshold (`material_terms.cut_everywhere`) are not
+    packed where no opacity map applies: analytic shapes, triangles without uvs or without a map."""
     shapes, meshes = scene.shapes, scene.meshes
+    gone = cut_everywhere(scene.materials)
+    mapped = scene.materials.maps[:, MAP_OPACITY] >= 0
+    sources = [] if sources is None else sources
     kinds, refs, params, xf, inv, mats, blo, bhi = [], [], [], [], [], [], [], []
     for i in range(len(shapes)):
+        if gone[int(shapes.material[i])]:
+            continue
         k = int(shapes.kind[i])
         lo, hi = shape_bounds(k, shapes.params[i])
         wlo, whi = _world_bounds(shapes.xform[i], lo, hi)
@@ -82,13 +93,13 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
     t_off = n_off = 0
     for proto in meshes.prototypes:
         v = proto.points[proto.triangles]                        # (T,3,3)
-        keep = ~degenerate_triangles(v)
-        if not np.all(keep) and warnings is not None:
-            dropped = int(np.sum(~keep))
+        cut = gone[proto.material] & ~(mapped[proto.material] & (len(proto.corner_uvs) > 0))
+        keep = ~degenerate_triangles(v) & ~cut
+        if not np.all(keep | cut) and warnings is not None:
+            dropped = int(np.sum(~keep & ~cut))
             warnings.append(f"mesh {proto.name}: {dropped} zero-area triangle(s) dropped"
-                            + (" (nothing left: not drawn)" if dropped == len(v) else ""))
-        if sources is not None:
-            sources.append(np.zeros(0, dtype=np.int64))
+                            + (" (nothing left: not drawn)" if not np.any(keep) else ""))
+        sources.append(np.zeros(0, dtype=np.int64))
         if not np.any(keep):
             proto_bounds.append(None)
             proto_tri_off.append(t_off), proto_node_off.append(n_off)
@@ -96,8 +107,7 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         v = v[keep]
         tree = bvh.build(v.min(axis=1), v.max(axis=1))
         o = tree.order
-        if sources is not None:
-            sources[-1] = np.flatnonzero(keep)[o]
+        sources[-1] = np.flatnonzero(keep)[o]
         tri_v.append(v[o])
         tri_n.append(proto.corner_normals[keep][o] if proto.smooth else np.zeros_like(v))
         tri_s.append(np.full(len(o), 1 if proto.smooth else 0, dtype=np.uint8))
@@ -151,8 +161,9 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         cam_vecs=np.array([cam.eye, cam.right, cam.up, cam.forward]),
         cam_params=np.array([cam.focal_length, cam.h_aperture, cam.v_aperture, cam.h_offset,
                              cam.v_offset, float(cam.projection)]),
+        cut=None,
     )
-    return packed
+    return packed._replace(cut=cutout_record(scene, packed.tri_mat, sources))
 
 
 # -- transparent objects around the camera -------------------------------------------------

@@ -160,6 +160,9 @@ class Materials:
     #: (M,) POV-Ray's `dispersion`: the ratio of the ior at the violet end of the visible range to the
     #: ior at the red end (1 = none); a scalar applies to every row. See tracer.dispersion.
     dispersion: np.ndarray = 1.0
+    #: (M,) UsdPreviewSurface opacityThreshold in [0, 1]: > 0 makes the material a cut-out (opacity below
+    #: it: no surface; at or above: opaque); a scalar applies to every row. See docs/shading.md, Cut-outs.
+    opacity_threshold: np.ndarray = 0.0
 
     def __post_init__(self):
         m = len(np.asarray(self.metallic))
@@ -173,6 +176,13 @@ class Materials:
                                ("ior", (m,), np.float64), ("emissive", (m, 3), np.float64)):
             object.__setattr__(self, key, _frozen(f"materials.{key}", getattr(self, key), dt, shape))
         object.__setattr__(self, "names", _names("materials", self.names, m))
+        thr = np.asarray(self.opacity_threshold, dtype=np.float64)
+        thr = _frozen("materials.opacity_threshold", np.full(m, float(thr)) if thr.ndim == 0 else thr, np.float64,
+                      (m,))
+        if np.any((thr < 0) | (thr > 1)):
+            i = int(np.argmax((thr < 0) | (thr > 1)))
+            raise SceneError(f"material {self.names[i]}: opacity_threshold must be in [0, 1], got {float(thr[i])}")
+        object.__setattr__(self, "opacity_threshold", thr)
         disp = self.dispersion
         if disp.shape != (m,):
             raise SceneError(f"materials.dispersion: expected shape ({m},), got {disp.shape}")

@@ -76,13 +76,19 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
         from tracer.pack import pack
         sources = []
         pack(scene, None, sources)
+    return texture_record(scene, used, len(packed.tri_v), sources)
+
+
+def texture_record(scene: Scene, rows, n_tri: int, sources: list) -> TextureData:
+    """`TextureData` of texture rows `rows` (the others read as absent) for `n_tri` packed triangles
+    whose prototype triangles `sources` lists (`tracer.pack.pack`)."""
     tx = scene.textures
-    remap = {int(k): r for r, k in enumerate(used)}
+    remap = {int(k): r for r, k in enumerate(rows)}
     maps = scene.materials.maps
     m_tex = np.array([[remap.get(int(k), -1) for k in row] for row in maps], dtype=np.int32).reshape(-1, MAP_COUNT)
     parts, off, width, height, wrap, border, xform = [], [], [], [], [], [], []
     start = 0
-    for k in used:
+    for k in rows:
         texels = texel_table(scene, int(k))
         h, w, _ = texels.shape
         parts.append(texels.reshape(-1, 3))
@@ -94,7 +100,7 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
     if not parts:   # force: one black texel nobody samples
         parts, off, width, height, wrap, border = [np.zeros((1, 3))], [0], [1], [1], [(0, 0)], [np.zeros(3)]
         xform = [np.eye(2, 3).reshape(6)]
-    tri_uv, tri_has, tri_tan = _triangle_tables(scene, packed, sources, m_tex)
+    tri_uv, tri_has, tri_tan = _triangle_tables(scene, n_tri, sources, m_tex)
     return TextureData(
         pixels=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
         off=np.array(off, dtype=np.int64), width=np.array(width, dtype=np.int64),
@@ -106,7 +112,7 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
         tri_uv=tri_uv, tri_has_uv=tri_has, tri_tan=tri_tan)
 
 
-def _triangle_tables(scene: Scene, packed, sources: list, m_tex: np.ndarray):
+def _triangle_tables(scene: Scene, n_tri: int, sources: list, m_tex: np.ndarray):
     """Per packed triangle, in the BVH's order: corner uvs, whether it has them, corner tangent frames."""
     normal_mapped = m_tex[:, MAP_NORMAL] >= 0
     uv_parts, has_parts, tan_parts = [], [], []
@@ -116,7 +122,6 @@ def _triangle_tables(scene: Scene, packed, sources: list, m_tex: np.ndarray):
         has_parts.append(np.full(len(src), int(has), dtype=np.uint8))
         mapped = has and len(src) and normal_mapped[proto.material].any()
         tan_parts.append(world_tangents(scene, k)[src] if mapped else np.zeros((len(src), 3, 6)))
-    n_tri = len(packed.tri_v)
     tri_uv = np.concatenate(uv_parts) if uv_parts else np.zeros((0, 3, 2))
     if len(tri_uv) != n_tri:
         raise ValueError(f"textures: {len(tri_uv)} triangle uvs for {n_tri} packed triangles (stale sources?)")

@@ -45,10 +45,9 @@ from usd_io.values import describe, same_kind
 # UsdPreviewSurface input -> SceneBuilder.material keyword.
 INPUTS = {"diffuseColor": "diffuse", "specularColor": "specular", "useSpecularWorkflow": "use_specular_workflow",
           "metallic": "metallic", "roughness": "roughness", "opacity": "opacity", "ior": "ior",
-          "emissiveColor": "emissive"}
+          "emissiveColor": "emissive", "opacityThreshold": "opacity_threshold"}
 # Inputs docs/shading.md does not honour: warned when authored with an effect.
-UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion",
-                      "opacityThreshold", "opacityMode")
+UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion", "opacityMode")
 DEFAULT_NAME = "<default>"
 DISPLAY_KINDS = {"displayColor": valuetypes.COLORS, "displayOpacity": valuetypes.SCALARS}
 #: The custom attribute that carries a material's dispersion (docs/usd_mapping.md).
@@ -165,6 +164,10 @@ class MaterialTable:
                                                else self._input(shader, name, path)))
         values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
         maps = {slot: b.row for slot, b in enumerate(bindings[n] for n in S.MAP_INPUTS) if b and b.row >= 0}
+        if S.MAP_OPACITY in maps and not values["opacity_threshold"] > 0:
+            self._report.note(f"an opacity map without opacityThreshold > 0 is not drawn (only cut-outs are): "
+                              "the constant opacity is used", path, noun="material")
+            del maps[S.MAP_OPACITY]
         if not maps:
             return self._row(key, path, values)
         row = self._row(key, path, dict(values, maps=maps))
@@ -258,7 +261,8 @@ class MaterialTable:
 
 
 #: UsdPreviewSurface inputs with a documented range [0, 1], by SceneBuilder.material keyword.
-UNIT_RANGE = {"roughness": "roughness", "metallic": "metallic", "opacity": "opacity"}
+UNIT_RANGE = {"roughness": "roughness", "metallic": "metallic", "opacity": "opacity",
+              "opacity_threshold": "opacityThreshold"}
 #: Colours that cannot be negative.
 COLOURS = {"diffuse": "diffuseColor", "specular": "specularColor", "emissive": "emissiveColor"}
 

@@ -122,3 +122,33 @@ def test_a_normal_map_is_not_in_the_sdl_and_the_export_says_so():
     assert ("material /Looks/M: its normal map is not expressed in SDL (POV-Ray shades with the mesh's own "
             "normals)") in export_warnings(scene)
     assert "image_map" not in scene_to_sdl(scene) and "normal {" not in scene_to_sdl(scene)
+
+
+def cut_scene(threshold=0.5, opacity=1.0, with_map=True, light_from=(-1.0, 0.0, 4.0)):
+    """A cut-out quad at z = 1 (opacity map 2x1 texels, 0 | 1, clamped) over a green backdrop at z = 0."""
+    b = SceneBuilder()
+    rows = {S.MAP_OPACITY: b.texture(np.array([[[0.0] * 3, [1.0] * 3]]), S.WRAP_CLAMP, S.WRAP_CLAMP)} if with_map else {}
+    rows[S.MAP_DIFFUSE] = b.texture(colours(), S.WRAP_REPEAT, S.WRAP_REPEAT)
+    cut = b.material("/Looks/Cut", roughness=0.6, opacity=opacity, opacity_threshold=threshold, maps=rows)
+    back = b.material("/Looks/Back", diffuse=(0.1, 0.7, 0.2), roughness=0.6)
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    b.mesh(quad + [0, 0, 1], tri, cut, corner_uvs=quad[tri][:, :, :2], name="/Front")
+    b.mesh(quad * 3 - [1, 1, 0], tri, back, name="/Back")
+    b.sphere((0.25, 0.75, 1.2), 0.1, cut, name="/Ball")     # no uvs: the constant opacity decides
+    d = np.asarray(light_from) / np.linalg.norm(light_from)
+    b.distant_light(-d, radiance=(np.pi,) * 3, angle=0.0)
+    cam = S.Camera(eye=[0.5, 0.5, 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
+                   projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
+    return b.build(cam, S.Settings(N, N, 1, 4))   # POV-Ray spends a trace level on a clear surface
+
+
+@needs_povray
+@pytest.mark.parametrize("opacity", [1.0, 0.2])
+def test_povray_cuts_out_where_the_tracer_does(opacity):
+    """The cut part and a ball whose constant opacity is below the threshold let camera and shadow rays
+    through in POV-Ray too (a texture_map step to a clear texture); the kept part is opaque."""
+    scene = cut_scene(opacity=opacity)
+    ours, pov = both(scene)
+    assert np.abs(ours[16, :14] - ours[16, 18:]).max() > 0.1   # the cut shows
+    np.testing.assert_allclose(pov, ours, atol=HALF, rtol=HALF)   # measured: 4.2e-4 at most, the edge included

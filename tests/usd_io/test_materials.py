@@ -131,14 +131,14 @@ def test_non_preview_surface_warns_and_uses_the_default(load):
 
 
 def test_unsupported_inputs_warn_once_per_input_naming_the_materials(load):
-    c = load(looks(material("A", "        float inputs:clearcoat = 1\n        float inputs:opacityThreshold = 0.5"),
+    c = load(looks(material("A", "        float inputs:clearcoat = 1\n        float inputs:occlusion = 0.5"),
                    material("B", "        float inputs:clearcoat = 0.5"),
                    material("C", '        float inputs:clearcoat = 0\n'
                                  '        token inputs:opacityMode = "transparent"'))
              + bound("S1", "A") + bound("S2", "B") + bound("S3", "C"))
     assert "UsdPreviewSurface input clearcoat is not supported (ignored): /Looks/A, /Looks/B (2 materials)" \
         in c.warnings
-    assert "UsdPreviewSurface input opacityThreshold is not supported (ignored): /Looks/A (1 material)" \
+    assert "UsdPreviewSurface input occlusion is not supported (ignored): /Looks/A (1 material)" \
         in c.warnings
     assert not any("/Looks/C" in w for w in c.warnings)  # authored at the fallback: no effect, no warning
 

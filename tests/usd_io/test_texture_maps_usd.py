@@ -20,8 +20,11 @@ INPUTS = [("diffuseColor", "color3f", "rgb"), ("specularColor", "color3f", "rgb"
 RGBA8 = np.array([[[10, 20, 30, 40], [50, 60, 70, 80]], [[90, 100, 110, 120], [130, 140, 150, 250]]], np.uint8)
 
 
-def material(name, kind, output, file="./maps.png", tex_extra="", st="</Looks/M/St.outputs:result>", extra=""):
-    """A UsdPreviewSurface whose input `name` reads output `output` of one UsdUVTexture."""
+def material(name, kind, output, file="./maps.png", tex_extra="", st="</Looks/M/St.outputs:result>", extra="",
+             threshold=None):
+    """A UsdPreviewSurface whose input `name` reads output `output` of one UsdUVTexture (an opacity map
+    with opacityThreshold 0.5 unless `threshold` says otherwise: maps draw only cut-outs)."""
+    threshold = (0.5 if name == "opacity" else 0.0) if threshold is None else threshold
     return f'''
 def Scope "Looks"
 {{
@@ -32,6 +35,7 @@ def Scope "Looks"
         {{
             uniform token info:id = "UsdPreviewSurface"
             {kind} inputs:{name}.connect = </Looks/M/Tex.outputs:{output}>
+            float inputs:opacityThreshold = {threshold}
             token outputs:surface
         }}
         def Shader "Tex"
@@ -155,3 +159,19 @@ def test_a_bad_transform2d_warns_and_the_texture_is_read_without_it(write, tmp_p
     (msg,) = [w for w in conv.warnings if "UsdTransform2d" in w]
     assert msg.startswith(f"/Looks/M/Place: UsdTransform2d input {what}")
     assert msg.endswith(": the texture is looked up without the transform")
+
+
+def test_an_opacity_map_without_a_threshold_warns_and_uses_the_constant(write, tmp_path):
+    conv = _load(write, tmp_path, material("opacity", "float", "a", threshold=0.0))
+    assert conv.scene.materials.maps.max() == -1
+    assert ("an opacity map without opacityThreshold > 0 is not drawn (only cut-outs are): the constant opacity "
+            "is used: /Looks/M (1 material)") in conv.warnings
+    assert conv.scene.materials.opacity_threshold[0] == 0.0
+
+
+def test_opacity_threshold_is_read_and_clamped(write, tmp_path):
+    s = _load(write, tmp_path, material("opacity", "float", "a", threshold=0.25)).scene
+    assert s.materials.opacity_threshold[0] == 0.25 and s.materials.maps[0, S.MAP_OPACITY] == 0
+    conv = _load(write, tmp_path, material("opacity", "float", "a", threshold=1.5))
+    assert conv.scene.materials.opacity_threshold[0] == 1.0
+    assert "UsdPreviewSurface inputs:opacityThreshold outside [0, 1]: clamped: /Looks/M (1 material)" in conv.warnings

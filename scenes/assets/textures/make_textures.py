@@ -7,6 +7,8 @@ roughness.png 64x64 8-bit grey: concentric rings of roughness 0.5 to 0.95 and a 
               across the middle (scenes/tex_maps_plane.usda reads it raw, channel r)
 normal.png    64x64 8-bit tangent-space normal map: a 4x4 grid of round bumps, (n + 1) / 2 per channel
               (read raw with scale 2, bias -1: scenes/tex_normal_plane.usda)
+fence.png     64x64 8-bit RGBA: planks with a 3x3 grid of round holes and a slot, alpha 0 in the holes
+              (scenes/tex_cutout_fence.usda: opacity from a, opacityThreshold 0.5)
 """
 
 from pathlib import Path
@@ -74,11 +76,23 @@ def normal() -> np.ndarray:
     return np.round((n + 1.0) * 0.5 * 255).astype(np.uint8)
 
 
+def fence() -> np.ndarray:
+    y, x = np.mgrid[0:64, 0:64]
+    u, v = (x + 0.5) / 64, 1.0 - (y + 0.5) / 64
+    plank = 0.55 + 0.25 * ((x // 16) % 2) + 0.1 * np.sin(y * 0.7 + x // 16)
+    rgb = np.stack([plank, 0.7 * plank, 0.45 * plank], axis=-1)
+    du, dv = (u * 3) % 1.0 - 0.5, (v * 3) % 1.0 - 0.5
+    hole = (du * du + dv * dv < 0.09) | ((np.abs(v - 0.5) < 0.04) & (np.abs(u - 0.5) < 0.45))
+    alpha = np.where(hole, 0.0, 1.0)[..., None]
+    return np.round(np.concatenate([rgb, alpha], axis=-1) * 255).astype(np.uint8)
+
+
 if __name__ == "__main__":
     _write(HERE / "checker.png", checker(), oiio.UINT8)
     _write(HERE / "tiles16.png", tiles16(), oiio.UINT16)
     _write(HERE / "panel.exr", panel(), oiio.FLOAT)
     _write(HERE / "roughness.png", roughness(), oiio.UINT8)
     _write(HERE / "normal.png", normal(), oiio.UINT8)
-    for name in ("checker.png", "tiles16.png", "panel.exr", "roughness.png", "normal.png"):
+    _write(HERE / "fence.png", fence(), oiio.UINT8)
+    for name in ("checker.png", "tiles16.png", "panel.exr", "roughness.png", "normal.png", "fence.png"):
         print(HERE / name, (HERE / name).stat().st_size, "bytes")
