@@ -4,6 +4,8 @@ matrix. Measured here against the tracer on a quad lit at 30 degrees, so N.H = c
 highlight's exponent shows."""
 
 import re
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,26 +17,16 @@ from tracer import scene as S
 from tracer.builder import SceneBuilder
 from tracer.render import render
 
-N = 32
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tracer"))
+from texmap_scenes import N, map_quad  # noqa: E402  (the tracer tests' quad)
+
 #: POV-Ray writes half-float EXR: 2^-11 relative, plus its single-precision image lookup.
 HALF = 2e-3
 
 
 def lit_quad(maps: dict, uv_transform=None, wrap=S.WRAP_REPEAT, **material):
-    """A unit quad seen head-on (orthographic, framing [0,1]^2), a distant light at 30 degrees, C = 1."""
-    b = SceneBuilder()
-    rows = {slot: b.texture(px, wrap, wrap, name=f"/Looks/M/{S.MAP_INPUTS[slot]}", uv_transform=uv_transform)
-            for slot, px in maps.items()}
-    kw = dict(diffuse=(0.3, 0.6, 0.9), specular=(0.04, 0.04, 0.04), use_specular_workflow=True, roughness=0.5)
-    kw.update(material)
-    m = b.material("/Looks/M", maps=rows, **kw)
-    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
-    tri = np.array([[0, 1, 2], [0, 2, 3]])
-    b.mesh(pts, tri, m, corner_uvs=pts[tri][:, :, :2], name="/Quad")
-    b.distant_light((0, -0.5, -np.sqrt(0.75)), radiance=(np.pi,) * 3, angle=0.0)
-    cam = S.Camera(eye=[0.5, 0.5, 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
-                   projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
-    return b.build(cam, S.Settings(N, N, 1, 0))
+    """The tracer tests' quad (`texmap_scenes.map_quad`), the light at 30 degrees."""
+    return map_quad(maps, light=(0.0, -0.5, -np.sqrt(0.75)), uv_transform=uv_transform, wrap=wrap, **material)
 
 
 def grey(h, w, lo, hi, seed=7):
@@ -127,7 +119,9 @@ def test_a_normal_map_is_not_in_the_sdl_and_the_export_says_so():
 def cut_scene(threshold=0.5, opacity=1.0, with_map=True, light_from=(-1.0, 0.0, 4.0)):
     """A cut-out quad at z = 1 (opacity map 2x1 texels, 0 | 1, clamped) over a green backdrop at z = 0."""
     b = SceneBuilder()
-    rows = {S.MAP_OPACITY: b.texture(np.array([[[0.0] * 3, [1.0] * 3]]), S.WRAP_CLAMP, S.WRAP_CLAMP)} if with_map else {}
+    rows = {}
+    if with_map:
+        rows[S.MAP_OPACITY] = b.texture(np.array([[[0.0] * 3, [1.0] * 3]]), S.WRAP_CLAMP, S.WRAP_CLAMP)
     rows[S.MAP_DIFFUSE] = b.texture(colours(), S.WRAP_REPEAT, S.WRAP_REPEAT)
     cut = b.material("/Looks/Cut", roughness=0.6, opacity=opacity, opacity_threshold=threshold, maps=rows)
     back = b.material("/Looks/Back", diffuse=(0.1, 0.7, 0.2), roughness=0.6)

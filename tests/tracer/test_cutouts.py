@@ -7,7 +7,6 @@ bilinear opacity is 2u - 1/2 between the texel centres and the threshold 1/2 cut
 """
 
 import numpy as np
-import pytest
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
@@ -23,7 +22,8 @@ def _scene(light_from, threshold=0.5, opacity=1.0, with_map=True):
     b = SceneBuilder()
     rows = {}
     if with_map:
-        rows[S.MAP_OPACITY] = b.texture(np.array([[[0.0] * 3, [1.0] * 3]]), S.WRAP_CLAMP, S.WRAP_CLAMP, name="/Looks/Cut/O")
+        rows[S.MAP_OPACITY] = b.texture(np.array([[[0.0] * 3, [1.0] * 3]]), S.WRAP_CLAMP, S.WRAP_CLAMP,
+                                        name="/Looks/Cut/O")
     cut = b.material("/Looks/Cut", diffuse=RED, specular=(0, 0, 0), use_specular_workflow=True, roughness=1.0,
                      opacity=opacity, opacity_threshold=threshold, maps=rows)
     back = b.material("/Looks/Back", diffuse=GREEN, specular=(0, 0, 0), use_specular_workflow=True, roughness=1.0)
@@ -66,10 +66,3 @@ def test_a_kept_cut_out_is_opaque_and_a_constant_below_the_threshold_removes_it(
     assert pack(kept).cut is None                                 # no map: no per-hit test compiled
     np.testing.assert_allclose(render(kept).image, np.broadcast_to(RED, (N, N, 3)), atol=1e-12)
 
-
-def test_scene_refuses_a_threshold_outside_the_unit_range():
-    b = SceneBuilder()
-    b.material("/Bad", opacity_threshold=1.5)
-    cam = S.Camera(eye=[0, 0, 5], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1])
-    with pytest.raises(S.SceneError, match="material /Bad: opacity_threshold must be in \\[0, 1\\], got 1.5"):
-        b.build(cam)

@@ -9,7 +9,8 @@ opacity * (emission + rho) + ks: every term of the hit is read off one pixel.
 import numpy as np
 import pytest
 
-from test_textures_kernel import N, _reference, _uv_of_pixel
+from test_textures_kernel import _reference, _uv_of_pixel
+from texmap_scenes import N, map_quad
 from tracer import scene as S
 from tracer.builder import SceneBuilder
 from tracer.material_terms import material_terms, row_terms
@@ -20,21 +21,8 @@ CORNERS = {(N - 1, 0): (1, 0), (0, 0): (0, 0), (0, N - 1): (0, 1), (N - 1, N - 1
 
 
 def _quad(maps: dict, uv_transform=None, wrap=S.WRAP_CLAMP, **material):
-    """The quad with material `material` (SceneBuilder keywords) whose inputs `maps` {slot: (H,W,3) texels}."""
-    b = SceneBuilder()
-    rows = {slot: b.texture(px, wrap, wrap, name=f"/Looks/M/{S.MAP_INPUTS[slot]}", uv_transform=uv_transform,
-                            signed=slot == S.MAP_NORMAL)
-            for slot, px in maps.items()}
-    kw = dict(diffuse=(0.3, 0.6, 0.9), specular=(0.04, 0.04, 0.04), use_specular_workflow=True, roughness=0.5)
-    kw.update(material)
-    m = b.material("/Looks/M", maps=rows, **kw)
-    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
-    tri = np.array([[0, 1, 2], [0, 2, 3]])
-    b.mesh(pts, tri, m, corner_uvs=pts[tri][:, :, :2], name="/Quad")
-    b.distant_light((0, 0, -1), radiance=(np.pi,) * 3, angle=0.0)
-    cam = S.Camera(eye=[0.5, 0.5, 5.0], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1],
-                   projection=S.ORTHOGRAPHIC, h_aperture=1.0, v_aperture=1.0)
-    return b.build(cam, S.Settings(N, N, 1, 0))
+    """The quad lit head-on (`texmap_scenes.map_quad`)."""
+    return map_quad(maps, uv_transform=uv_transform, wrap=wrap, **material)
 
 
 def _grey(values):
@@ -112,11 +100,14 @@ def test_scene_refuses_a_non_finite_uv_transform():
         b.build(cam)
 
 
-def test_scene_names_the_input_of_a_map_out_of_range():
+@pytest.mark.parametrize("material,message", [
+    ({"maps": {S.MAP_ROUGHNESS: 2}}, "material /Bad: roughness texture index 2 out of range"),
+    ({"opacity_threshold": 1.5}, "material /Bad: opacity_threshold must be in \\[0, 1\\], got 1.5")])
+def test_scene_refuses_a_bad_map_or_threshold_naming_the_material(material, message):
     b = SceneBuilder()
-    b.material("/Bad", maps={S.MAP_ROUGHNESS: 2})
+    b.material("/Bad", **material)
     cam = S.Camera(eye=[0, 0, 5], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1])
-    with pytest.raises(S.SceneError, match="material /Bad: roughness texture index 2 out of range"):
+    with pytest.raises(S.SceneError, match=message):
         b.build(cam)
 
 

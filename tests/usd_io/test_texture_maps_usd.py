@@ -7,7 +7,7 @@ import OpenImageIO as oiio
 import pytest
 
 import usd_io
-from test_textures_usd import QUAD, VERTEX_ST, _write_image
+from test_textures_usd import QUAD, VERTEX_ST, _material, _write_image
 from tracer import scene as S
 from tracer.image import read_texture
 from tracer.texture_data import transformed_uvs
@@ -25,37 +25,8 @@ def material(name, kind, output, file="./maps.png", tex_extra="", st="</Looks/M/
     """A UsdPreviewSurface whose input `name` reads output `output` of one UsdUVTexture (an opacity map
     with opacityThreshold 0.5 unless `threshold` says otherwise: maps draw only cut-outs)."""
     threshold = (0.5 if name == "opacity" else 0.0) if threshold is None else threshold
-    return f'''
-def Scope "Looks"
-{{
-    def Material "M"
-    {{
-        token outputs:surface.connect = </Looks/M/Surface.outputs:surface>
-        def Shader "Surface"
-        {{
-            uniform token info:id = "UsdPreviewSurface"
-            {kind} inputs:{name}.connect = </Looks/M/Tex.outputs:{output}>
-            float inputs:opacityThreshold = {threshold}
-            token outputs:surface
-        }}
-        def Shader "Tex"
-        {{
-            uniform token info:id = "UsdUVTexture"
-            asset inputs:file = @{file}@
-            float2 inputs:st.connect = {st}
-            {tex_extra}
-            float4 outputs:{output}
-        }}
-        def Shader "St"
-        {{
-            uniform token info:id = "UsdPrimvarReader_float2"
-            string inputs:varname = "st"
-            float2 outputs:result
-        }}
-        {extra}
-    }}
-}}
-'''
+    return _material(file=file, extra=tex_extra, st_source=st, input_=f"{kind} inputs:{name}", output=output,
+                     surface_extra=f"float inputs:opacityThreshold = {threshold}", shaders=extra)
 
 
 def _load(write, tmp_path, body):
@@ -134,7 +105,8 @@ def test_a_missing_file_on_any_input_warns_and_uses_the_fallback(write, tmp_path
 
 
 def test_an_unknown_channel_warns_and_uses_the_fallback(write, tmp_path):
-    conv = _load(write, tmp_path, material("roughness", "float", "x", tex_extra="float4 inputs:fallback = (0.3, 0, 0, 1)"))
+    fallback = "float4 inputs:fallback = (0.3, 0, 0, 1)"
+    conv = _load(write, tmp_path, material("roughness", "float", "x", tex_extra=fallback))
     assert conv.scene.materials.maps.max() == -1 and conv.scene.materials.roughness[0] == pytest.approx(0.3)
     assert ("UsdUVTexture output x is not supported (only rgb, r, g, b, a): the fallback 0.3 is used for "
             "roughness: /Looks/M/Tex (1 shader)") in conv.warnings

@@ -27,7 +27,9 @@ RAMP8 = np.stack([np.arange(256, dtype=np.uint8).reshape(16, 16)] * 3, axis=-1)
 
 
 def _material(file="tex.png", extra="", st_source="</Looks/M/St.outputs:result>", varname="st",
-              surface_extra=""):
+              surface_extra="", input_="color3f inputs:diffuseColor", output="rgb", shaders=""):
+    """A Material whose UsdPreviewSurface input `input_` reads output `output` of one UsdUVTexture (`extra`
+    inside it), st from a primvar reader; `shaders`: more shaders in the Material."""
     return f'''
 def Scope "Looks"
 {{
@@ -37,7 +39,7 @@ def Scope "Looks"
         def Shader "Surface"
         {{
             uniform token info:id = "UsdPreviewSurface"
-            color3f inputs:diffuseColor.connect = </Looks/M/Tex.outputs:rgb>
+            {input_}.connect = </Looks/M/Tex.outputs:{output}>
             {surface_extra}
             token outputs:surface
         }}
@@ -47,7 +49,7 @@ def Scope "Looks"
             asset inputs:file = @{file}@
             float2 inputs:st.connect = {st_source}
             {extra}
-            float3 outputs:rgb
+            {"float3" if output == "rgb" else "float"} outputs:{output}
         }}
         def Shader "St"
         {{
@@ -55,6 +57,7 @@ def Scope "Looks"
             string inputs:varname = "{varname}"
             float2 outputs:result
         }}
+        {shaders}
     }}
 }}
 '''
