@@ -20,6 +20,7 @@ from tracer.light_terms import light_terms
 from tracer.cutouts import cutout_record
 from tracer.material_terms import cut_everywhere, material_terms
 from tracer.scene import MAP_OPACITY
+from tracer.tangents import frame_warnings
 from tracer.meshfacts import ZERO_AREA, interior_material, is_closed, zero_area  # noqa: F401  (ZERO_AREA: re-exported)
 from tracer.scene import PERSPECTIVE, Scene
 
@@ -163,6 +164,8 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
                              cam.v_offset, float(cam.projection)]),
         cut=None,
     )
+    if warnings is not None:
+        warnings.extend(frame_warnings(scene))
     return packed._replace(cut=cutout_record(scene, packed.tri_mat, sources))
 
 

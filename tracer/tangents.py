@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracer.scene import MeshPrototype, Scene
+from tracer.scene import MAP_NORMAL, MeshPrototype, Scene
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -76,3 +76,22 @@ def world_tangents(scene: Scene, k: int) -> np.ndarray:
     t = _unit(frames[:, :, :3] @ lin.T)
     b = _unit(frames[:, :, 3:] @ lin.T)
     return np.concatenate([t, b], axis=2)
+
+
+def frame_warnings(scene: Scene) -> list[str]:
+    """One message per normal-mapped prototype whose drawn copies turn it differently (linear parts that
+    differ beyond a uniform scale): they all shade with the first copy's tangent frames."""
+    normal_mapped = scene.materials.maps[:, MAP_NORMAL] >= 0
+    out = []
+    for k, proto in enumerate(scene.meshes.prototypes):
+        if not (len(proto.corner_uvs) and normal_mapped[np.unique(proto.material)].any()):
+            continue
+        lin = np.asarray(scene.meshes.xform)[np.asarray(scene.meshes.prototype) == k][:, :3, :3]
+        if len(lin) < 2:
+            continue
+        unit = lin / np.cbrt(np.abs(np.linalg.det(lin)))[:, None, None]
+        turned = int(np.sum(~np.all(np.isclose(unit, unit[0], rtol=0.0, atol=1e-9), axis=(1, 2))))
+        if turned:
+            out.append(f"mesh {proto.name}: {turned} of its {len(lin)} copies turn its normal-mapped surface "
+                       "differently from the first; they are shaded with the first copy's tangents")
+    return out

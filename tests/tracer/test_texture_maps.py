@@ -192,3 +192,24 @@ def test_mikktspace_frames_of_a_quad_and_of_mirrored_uvs():
     mirrored = S.MeshPrototype(pts, tri, np.zeros((0, 3, 3)), uv * [-1, 1], np.zeros(2, np.int32), "/Q")
     frames = corner_tangents(mirrored).reshape(-1, 6)
     np.testing.assert_allclose(frames, np.tile([-1, 0, 0, 0, 1, 0], (6, 1)), atol=1e-15)
+
+
+def test_copies_that_turn_a_normal_mapped_mesh_differently_are_warned():
+    from tracer.pack import pack
+    b = SceneBuilder()
+    k = b.texture(_texel(*TILT_S), signed=True)
+    m = b.material("/Looks/N", maps={S.MAP_NORMAL: k})
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    tri = np.array([[0, 1, 2], [0, 2, 3]])
+    proto = b.prototype(pts, tri, m, corner_uvs=pts[tri][:, :, :2], name="/Tile")
+    turn = np.array([[0.0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    b.instance(proto, np.eye(4), "/A")
+    b.instance(proto, np.diag([2.0, 2.0, 2.0, 1.0]), "/B")    # a uniform scale turns nothing
+    cam = S.Camera(eye=[0, 0, 5], right=[1, 0, 0], up=[0, 1, 0], forward=[0, 0, -1])
+    warnings = []
+    pack(b.build(cam), warnings)
+    assert warnings == []
+    b.instance(proto, turn, "/C")
+    pack(b.build(cam), warnings)
+    assert warnings == ["mesh /Tile: 1 of its 3 copies turn its normal-mapped surface differently from the "
+                        "first; they are shaded with the first copy's tangents"]
