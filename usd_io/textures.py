@@ -142,22 +142,25 @@ class TextureReader:
             self._report.warn(f"texture {name}: no file authored: the fallback {_fmt(colour)} is used")
             return -1
         try:
-            pixels = self._decode(file_path, space)
+            pixels, srgb = self._decode(file_path, space)
         except ImageError as exc:
             why = str(exc).removeprefix(f"{file_path}: ")
             self._report.warn(f"texture {name}: cannot read {file_path} ({why}): the fallback "
                               f"{_fmt(colour)} is used")
             return -1
+        if signed and srgb and channel is None:
+            self._report.warn(f"texture {name}: normal map {file_path} is decoded as sRGB (sourceColorSpace "
+                              f"{space}); normal maps are data: author sourceColorSpace = \"raw\"")
         pixels = pixels[:, :, :3] if channel is None else np.repeat(pixels[:, :, channel:channel + 1], 3, axis=2)
         return self._builder.texture(pixels, WRAPS[wraps[0]], WRAPS[wraps[1]], scale, bias, path=file_path,
                                      name=name, uv_transform=uv_transform, signed=signed)
 
-    def _decode(self, file_path: str, space: str) -> np.ndarray:
-        """(H, W, 4) linear RGB and alpha, decoded once per (file, colour space)."""
+    def _decode(self, file_path: str, space: str) -> tuple[np.ndarray, bool]:
+        """(H, W, 4) linear RGB and alpha, and whether it was sRGB-decoded; once per (file, colour space)."""
         key = (file_path, space)
         if key not in self._decoded:
             try:
-                self._decoded[key] = read_texture(file_path, space, alpha=True)[0]
+                self._decoded[key] = read_texture(file_path, space, alpha=True)
             except ImageError as exc:
                 self._decoded[key] = exc
         value = self._decoded[key]

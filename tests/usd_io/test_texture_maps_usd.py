@@ -147,3 +147,12 @@ def test_opacity_threshold_is_read_and_clamped(write, tmp_path):
     conv = _load(write, tmp_path, material("opacity", "float", "a", threshold=1.5))
     assert conv.scene.materials.opacity_threshold[0] == 1.0
     assert "UsdPreviewSurface inputs:opacityThreshold outside [0, 1]: clamped: /Looks/M (1 material)" in conv.warnings
+
+
+def test_a_normal_map_decoded_as_srgb_is_warned(write, tmp_path):
+    conv = _load(write, tmp_path, material("normal", "normal3f", "rgb"))     # 8-bit, sourceColorSpace auto
+    assert (f"texture /Looks/M/Tex: normal map {tmp_path / 'maps.png'} is decoded as sRGB (sourceColorSpace "
+            'auto); normal maps are data: author sourceColorSpace = "raw"') in conv.warnings
+    raw_space = 'token inputs:sourceColorSpace = "raw"'
+    raw = _load(write, tmp_path, material("normal", "normal3f", "rgb", tex_extra=raw_space))
+    assert not any("sRGB" in w for w in raw.warnings)
