@@ -10,8 +10,9 @@ the prototype), one per distinct displayColor/displayOpacity, one `<default>`.
 Values: an authored input is read at the conversion's time (through connections
 to material interface inputs); an unauthored one takes the fallback the Sdr
 registry gives for UsdPreviewSurface, as does an input connected to another
-shader (warned), except diffuseColor driven by a UsdUVTexture (`usd_io.textures`): the
-material row then points at the texture, and its diffuse colour is the texture's fallback. A prim without a material uses
+shader (warned), except the inputs of `tracer.scene.MAP_INPUTS` driven by a UsdUVTexture
+(`usd_io.textures`): the material row's `maps` then point at the textures, and its constant
+inputs are the textures' fallbacks. A prim without a material uses
 its (possibly inherited) primvars:displayColor / displayOpacity, else the
 UsdPreviewSurface fallbacks (0.18 grey). A displayColor that varies over a prim (interpolation
 uniform, vertex, varying or faceVarying) gives the row its mean; a Mesh draws it per corner
@@ -37,6 +38,7 @@ from functools import cache
 import numpy as np
 from pxr import Sdr, Usd, UsdGeom, UsdShade
 
+from tracer import scene as S
 from tracer.builder import SceneBuilder
 from usd_io import materialx, mtlx_surface, valuetypes
 from usd_io.report import Report, UsdLoadError
@@ -46,10 +48,9 @@ from usd_io.values import describe, same_kind
 # UsdPreviewSurface input -> SceneBuilder.material keyword.
 INPUTS = {"diffuseColor": "diffuse", "specularColor": "specular", "useSpecularWorkflow": "use_specular_workflow",
           "metallic": "metallic", "roughness": "roughness", "opacity": "opacity", "ior": "ior",
-          "emissiveColor": "emissive"}
+          "emissiveColor": "emissive", "opacityThreshold": "opacity_threshold"}
 # Inputs docs/shading.md does not honour: warned when authored with an effect.
-UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion",
-                      "opacityThreshold", "opacityMode")
+UNSUPPORTED_INPUTS = ("clearcoat", "clearcoatRoughness", "normal", "displacement", "occlusion", "opacityMode")
 DEFAULT_NAME = "<default>"
 DISPLAY_KINDS = {"displayColor": valuetypes.COLORS, "displayOpacity": valuetypes.SCALARS}
 #: The custom attribute that carries a material's dispersion (docs/usd_mapping.md).
@@ -133,7 +134,7 @@ class MaterialTable:
         texture = -1 if image is None else self._textures.file_row(
             image.file, image.space, image.channel, image.wraps, (image.scale,) * 3, (0.0, 0.0, 0.0),
             image.name, values["diffuse"])
-        row = self._row(key, look.path, dict(values, diffuse_texture=texture) if texture >= 0 else values)
+        row = self._row(key, look.path, dict(values, maps={S.MAP_DIFFUSE: texture}) if texture >= 0 else values)
         if texture >= 0:
             self._uv_names[row] = image.varname
         return row
@@ -160,19 +161,30 @@ class MaterialTable:
                               "the default material", path, noun="material")
             self._rows[key] = self._default()
             return self._rows[key]
+        bindings = {name: self._textures.binding(shader, name, preview_fallback(name)) for name in S.MAP_INPUTS}
         for name in UNSUPPORTED_INPUTS:
             value, driven = self._resolve(shader, name)
+            if name == "normal" and bindings[name] is not None:
+                continue
             if driven or (value is not None and value != preview_fallback(name)):
                 self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
                                   noun="material")
-        binding = self._textures.binding(shader, "diffuseColor", preview_fallback("diffuseColor"))
-        values = _preview_values(lambda name: (binding.colour if binding and name == "diffuseColor"
+        values = _preview_values(lambda name: (bindings[name].colour if bindings.get(name)
                                                else self._input(shader, name, path)))
         values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
-        if binding is None or binding.row < 0:
+        maps = {slot: b.row for slot, b in enumerate(bindings[n] for n in S.MAP_INPUTS) if b and b.row >= 0}
+        if S.MAP_OPACITY in maps and not values["opacity_threshold"] > 0:
+            self._report.note(f"an opacity map without opacityThreshold > 0 is not drawn (only cut-outs are): "
+                              "the constant opacity is used", path, noun="material")
+            del maps[S.MAP_OPACITY]
+        if not maps:
             return self._row(key, path, values)
-        row = self._row(key, path, dict(values, diffuse_texture=binding.row))
-        self._uv_names[row] = binding.varname
+        row = self._row(key, path, dict(values, maps=maps))
+        names = [bindings[S.MAP_INPUTS[slot]].varname for slot in sorted(maps)]
+        if len(set(names)) > 1:
+            self._report.note(f"the textures read different primvars {sorted(set(names))}: primvars:{names[0]} "
+                              "is used for all", path, noun="material")
+        self._uv_names[row] = names[0]
         return row
 
     def _dispersion(self, material: Usd.Prim, shader: Usd.Prim, opacity: float) -> float:
@@ -220,7 +232,8 @@ class MaterialTable:
         value, driven = self._resolve(shader, name)
         if driven:
             self._report.note(f"UsdPreviewSurface input {name} is connected to a shader (only a UsdUVTexture "
-                              "on diffuseColor is supported): its fallback is used", material_path, noun="material")
+                              f"on {', '.join(S.MAP_INPUTS)} is supported): its fallback is used", material_path,
+                              noun="material")
         return preview_fallback(name) if value is None else value
 
     def _display(self, prim: Usd.Prim) -> int:
@@ -274,7 +287,8 @@ def _varies_per_corner(prim: Usd.Prim, time: Usd.TimeCode) -> bool:
 
 
 #: UsdPreviewSurface inputs with a documented range [0, 1], by SceneBuilder.material keyword.
-UNIT_RANGE = {"roughness": "roughness", "metallic": "metallic", "opacity": "opacity"}
+UNIT_RANGE = {"roughness": "roughness", "metallic": "metallic", "opacity": "opacity",
+              "opacity_threshold": "opacityThreshold"}
 #: Colours that cannot be negative.
 COLOURS = {"diffuse": "diffuseColor", "specular": "specularColor", "emissive": "emissiveColor"}
 

@@ -102,6 +102,7 @@ def Material "Tex"
         uniform token info:id = "UsdPreviewSurface"
         color3f inputs:diffuseColor.connect = </Looks/Tex/Image.outputs:rgb>
         color3f inputs:emissiveColor.connect = </Looks/Tex/Image.outputs:rgb>
+        float inputs:ior.connect = </Looks/Tex/Image.outputs:r>
         token outputs:surface
     }
     def Shader "Image"
@@ -109,14 +110,17 @@ def Material "Tex"
         uniform token info:id = "UsdUVTexture"
         asset inputs:file = @missing.png@
         float3 outputs:rgb
+        float outputs:r
     }
 }
 """) + bound("S", "Tex"))
     assert row(c, "/S")["diffuse"] == sdr("diffuseColor")
     assert row(c, "/S")["emissive"] == sdr("emissiveColor")
-    assert any("/Looks/Tex/Image" in w and "missing.png" in w for w in c.warnings)
-    # textures drive diffuseColor only: another connected input takes its fallback, warned
-    assert any("emissiveColor" in w and "diffuseColor" in w and "/Looks/Tex" in w for w in c.warnings)
+    # one warning for the file, though two inputs read it
+    assert sum("/Looks/Tex/Image" in w and "missing.png" in w for w in c.warnings) == 1
+    # ior takes no texture: connected, it takes its fallback, warned
+    assert row(c, "/S")["ior"] == sdr("ior")
+    assert any("input ior is connected to a shader" in w and "/Looks/Tex" in w for w in c.warnings)
 
 
 def test_non_preview_surface_warns_and_uses_the_default(load):
@@ -127,14 +131,14 @@ def test_non_preview_surface_warns_and_uses_the_default(load):
 
 
 def test_unsupported_inputs_warn_once_per_input_naming_the_materials(load):
-    c = load(looks(material("A", "        float inputs:clearcoat = 1\n        float inputs:opacityThreshold = 0.5"),
+    c = load(looks(material("A", "        float inputs:clearcoat = 1\n        float inputs:occlusion = 0.5"),
                    material("B", "        float inputs:clearcoat = 0.5"),
                    material("C", '        float inputs:clearcoat = 0\n'
                                  '        token inputs:opacityMode = "transparent"'))
              + bound("S1", "A") + bound("S2", "B") + bound("S3", "C"))
     assert "UsdPreviewSurface input clearcoat is not supported (ignored): /Looks/A, /Looks/B (2 materials)" \
         in c.warnings
-    assert "UsdPreviewSurface input opacityThreshold is not supported (ignored): /Looks/A (1 material)" \
+    assert "UsdPreviewSurface input occlusion is not supported (ignored): /Looks/A (1 material)" \
         in c.warnings
     assert not any("/Looks/C" in w for w in c.warnings)  # authored at the fallback: no effect, no warning
 
