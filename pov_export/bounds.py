@@ -6,7 +6,7 @@ import numpy as np
 
 from pov_export.materials import MaterialRef
 from pov_export.meshes import mesh_interior
-from tracer.bounds import shape_bounds, triangle_bounds, world_box
+from tracer.bounds import mesh_bounds, shape_bounds, world_box
 from tracer.scene import Scene
 
 
@@ -19,7 +19,7 @@ def shape_boxes(scene: Scene) -> list[tuple[np.ndarray, np.ndarray]]:
 def instance_boxes(scene: Scene) -> list[tuple[np.ndarray, np.ndarray]]:
     """World (lo, hi) of every mesh instance: its triangles' corners, as the tracer bounds it."""
     m = scene.meshes
-    local = [triangle_bounds(p.points[p.triangles]) for p in m.prototypes]
+    local = [mesh_bounds(p.points, p.triangles) for p in m.prototypes]
     return [world_box(m.xform[i], *local[int(m.prototype[i])]) for i in range(len(m))]
 
 

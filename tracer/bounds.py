@@ -34,6 +34,14 @@ def triangle_bounds(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return corners.min(axis=0), corners.max(axis=0)
 
 
+def mesh_bounds(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of the points `triangles` use: `triangle_bounds` of their corners, without gathering
+    three corners per triangle (a 2 M-triangle mesh's 6 M)."""
+    used = np.zeros(len(points), dtype=bool)
+    used[np.asarray(triangles).ravel()] = True
+    return triangle_bounds(np.asarray(points)[used])
+
+
 def world_box(xform: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     """Exact world (lo, hi) of the object-space box [lo, hi] under the 4x4 `xform` (its 8 corners)."""
     corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 import povscenes
-from pov_export import meshes, scene_to_sdl, write_sdl
+from pov_export import meshes, render_povray, scene_to_sdl, write_sdl
 from pov_export.literals import index_rows, num, vec, vector_rows
 from pov_export.sdl import sdl_chunks
+from povtest import needs_povray, unexpected_warnings
 from tracer.builder import SceneBuilder, look_at_camera
-from tracer.scene import MeshPrototype
+from tracer.scene import MeshPrototype, Settings
 
 EDGES = [0.0, -0.0, 1.0, -3.0, 0.1, 1 / 3, 1e-4, np.nextafter(1e-4, 0.0), np.nextafter(1e-4, 1.0), 1e-5,
          -1.25e-5, 1e-7, 5e-324, -1e-300, 1e15, 9999999999999998.0, 1e16, 2.0 ** 53 + 2, 1e22,
@@ -89,6 +90,83 @@ def _big_mesh_scene(triangles: int):
            corner_normals=rng.normal(size=(triangles, 3, 3)), corner_uvs=rng.random((triangles, 3, 2)))
     b.point_light((0, 0, 10))
     return b.build(look_at_camera((0, 0, 10), (0, 0, 0)))
+
+
+def test_numbers_in_every_notation_orjson_and_repr_write_differently():
+    """Exponents of one, two and three digits, both signs, negative values, an integral value with and
+    without its zeros, next to positional ones: `pov_export.rowtext` rewrites each as num does."""
+    values = np.array([[-1.5e-7, 2e-5, -0.00012], [1e16, -1.25e+100, 5e-324], [-0.0, 100.0, -120000.0],
+                       [1e15, -9.5e15, 0.5], [-1e-4, 1.2345e-4, 7e-10]])
+    assert vector_rows(values).decode() == one_by_one(values)
+    assert vector_rows(values, per_line=2).decode() == one_by_one(values, per_line=2)
+
+
+def _items(text: str, keyword: str) -> str:
+    return re.search(keyword + r" \{ \d+,\n    (.*?) \}", text, re.S).group(1)
+
+
+def _rough(rng, shape, specials):
+    """Values of every magnitude from 1e-8 to 1e8 (positional and scientific in repr), a fifth of
+    them replaced by `specials`."""
+    v = rng.normal(size=shape) * 10.0 ** rng.uniform(-8.0, 8.0, shape)
+    pick = rng.random(shape) < 0.2
+    v[pick] = rng.choice(specials, pick.sum())
+    return v
+
+
+def _kind_scene(kind: str):
+    """A 200-triangle mesh with rough values (`_rough`: tiny, huge, integral, negative zero; points of
+    at most unit size plus their tiny offsets, so that POV-Ray renders it finite): faceted, with
+    per-corner normals, uvs, both, or both with duplicate corners and two materials."""
+    rng = np.random.default_rng(7)
+    n = 200
+    points = rng.choice([0.0, -0.0, 1.0, -0.5, 0.1], (n + 2, 3)) + _rough(rng, (n + 2, 3), [0.0, 1e-4]) * 1e-9
+    tri = np.stack([np.arange(n), np.arange(n) + 1, np.arange(n) + 2], axis=1)
+    normals = _rough(rng, (n, 3, 3), [0.0, -0.0, 1.0, -1e-5, 1 / 3, 123.0, 1e16, 1e22])
+    uvs = _rough(rng, (n, 3, 2), [0.0, -0.0, 1.0, 0.5, 2e-7, 1e16])
+    kw = {"faceted": {}, "normals": {"corner_normals": normals}, "uvs": {"corner_uvs": uvs},
+          "both": {"corner_normals": normals, "corner_uvs": uvs}}.get(kind)
+    b = SceneBuilder()
+    red, blue = b.material("/red", diffuse=(0.8, 0.1, 0.1)), b.material("/blue", diffuse=(0.1, 0.1, 0.8))
+    material = red
+    if kw is None:          # duplicate corners: every corner a copy of its triangle's first
+        kw = {"corner_normals": normals[:, :1].repeat(3, axis=1), "corner_uvs": uvs[:, :1].repeat(3, axis=1)}
+        material = np.where(np.arange(n) % 3, red, blue)
+    b.mesh(points, tri, material=material, name="/M", **kw)
+    b.point_light((0, 0, 10))
+    return b.build(look_at_camera((0, 0, 10), (0, 0, 0)), Settings(width=16, height=12))
+
+
+KINDS = ["faceted", "normals", "uvs", "both", "duplicates"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_each_block_of_each_kind_of_mesh_is_the_text_vec_writes(kind):
+    scene = _kind_scene(kind)
+    proto = scene.meshes.prototypes[0]
+    text = scene_to_sdl(scene)
+    assert _items(text, "vertex_vectors") == one_by_one(proto.points)
+    t = len(proto.triangles)
+    corners = [f"<{3 * k}, {3 * k + 1}, {3 * k + 2}>" for k in range(t)]
+    join = lambda items: ",\n    ".join(", ".join(items[k:k + 4]) for k in range(0, len(items), 4))  # noqa: E731
+    assert ("normal_vectors" in text) == proto.smooth and ("uv_vectors" in text) == (len(proto.corner_uvs) > 0)
+    if proto.smooth:
+        assert _items(text, "normal_vectors") == one_by_one(proto.corner_normals.reshape(-1, 3))
+        assert _items(text, "normal_indices") == join(corners)
+    if len(proto.corner_uvs):
+        assert _items(text, "uv_vectors") == one_by_one(proto.corner_uvs.reshape(-1, 2))
+        assert _items(text, "uv_indices") == join(corners)
+    tags = np.searchsorted(np.unique(proto.material), proto.material)
+    faces = [f"<{a}, {b}, {c}>" + (f", {k}" if kind == "duplicates" else "")
+             for (a, b, c), k in zip(proto.triangles, tags)]
+    assert _items(text, "face_indices") == join(faces)
+
+
+@needs_povray
+@pytest.mark.parametrize("kind", KINDS)
+def test_povray_parses_each_kind_of_mesh(kind, tmp_path):
+    result = render_povray(_kind_scene(kind), keep_sdl=tmp_path / "mesh.pov", threads=1)
+    assert result.image.shape == (12, 16, 3) and unexpected_warnings(result) == []
 
 
 def test_chunk_boundaries_do_not_show():

@@ -16,7 +16,7 @@ from pov_export.meshes import mesh_interior
 from pov_export.names import NameTable
 from pov_export.sdl import scene_to_sdl
 from tracer import lightfacts, pack, shade, soft_shadows
-from tracer.bounds import padded, shape_bounds, triangle_bounds, world_box
+from tracer.bounds import mesh_bounds, padded, shape_bounds, triangle_bounds, world_box
 from tracer.builder import SceneBuilder, look_at_camera, rotate, translate
 from tracer.inside import inside_shape
 from tracer.meshfacts import ZERO_AREA, interior_material, is_closed, zero_area
@@ -66,6 +66,7 @@ def test_both_renderers_bound_a_mesh_by_its_triangles_corners():
     (mesh_lo, mesh_hi), = pov_bounds.instance_boxes(scene)
     assert mesh_lo.tolist() == [0.0, 0.0, 2.0] and mesh_hi.tolist() == [1.0, 1.0, 2.0]
     assert [v.tolist() for v in triangle_bounds(points[[[0, 1, 2]]])] == [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    assert [v.tolist() for v in mesh_bounds(points, [[0, 1, 2]])] == [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
     (ball_lo, ball_hi), = pov_bounds.shape_boxes(scene)
     for obj, (lo, hi) in ((0, (ball_lo, ball_hi)), (1, (mesh_lo, mesh_hi))):
         tlo, thi = pack._object_world_bounds(P, obj)

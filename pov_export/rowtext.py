@@ -1,0 +1,191 @@
+"""orjson's text of a mesh array rewritten as mesh2 rows, in one compiled pass over the bytes.
+
+orjson writes each float's shortest round-trip digits (the digits Python's repr writes) fast, but in
+its own notation and as JSON. `sdl_text` reads those digits back and writes each number as
+`pov_export.literals.num` would (repr's notation: scientific below 1e-4 and from 1e16 on, ``.0``
+dropped, ``-0`` as ``0``) and the JSON structure as ``<a, b, c>, <d, e, f>,\\n    ...`` rows, so a
+mesh's text costs one orjson call and one pass, not a Python call per number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from tracer.vec import JIT
+
+#: Longest text of one item's number and separators: a 17-digit float in scientific notation
+#: (``-1.2345678901234567e-308``, 24) plus ``,\n    `` (6), ``<``, and ``>, `` of a tagged face (3).
+ITEM_BOUND = 34
+
+#: Separator between rows of a mesh2 block.
+ROW_SEP = b",\n    "
+
+_COMMA, _POINT, _MINUS, _PLUS, _ZERO = 44, 46, 45, 43, 48
+_ROW_BREAK = np.frombuffer(ROW_SEP, dtype=np.uint8)
+
+
+@njit(**JIT)
+def _number(src, i, j, out, n):
+    """Write the orjson number src[i:j] at out[n:] in repr's notation (see the module docstring);
+    return the new end of out."""
+    if src[i] == _MINUS:
+        negative = True
+        i += 1
+    else:
+        negative = False
+    point = j                        # index in src of the decimal point, j when there is none
+    first = -1                       # digit index of the first and last nonzero digits
+    last = -1
+    count = 0                        # mantissa digits, leading zeros included
+    k = i
+    while k < j and src[k] != 101 and src[k] != 69:      # up to 'e' / 'E'
+        c = src[k]
+        if c == _POINT:
+            point = k
+        else:
+            if c != _ZERO:
+                if first < 0:
+                    first = count
+                last = count
+            count += 1
+        k += 1
+    before = count if point == j else point - i          # digits before the point
+    exponent = 0
+    if k < j:                                            # orjson's exponent
+        k += 1
+        exp_negative = src[k] == _MINUS
+        if src[k] == _MINUS or src[k] == _PLUS:
+            k += 1
+        while k < j:
+            exponent = 10 * exponent + (src[k] - _ZERO)
+            k += 1
+        if exp_negative:
+            exponent = -exponent
+    if first < 0:                                        # zero, either sign: "0"
+        out[n] = _ZERO
+        return n + 1
+    if negative:
+        out[n] = _MINUS
+        n += 1
+    e = before - 1 - first + exponent                    # decimal exponent of the first digit
+    digits = last - first + 1
+    start = i + first                                    # src index of digit t: start + t (+1 past the point)
+    if -4 <= e <= 15:                                    # repr's positional range
+        point_at = e + 1                                 # the point goes before this digit
+        if e < 0:
+            out[n] = _ZERO
+            out[n + 1] = _POINT
+            n += 2
+            for _ in range(-e - 1):
+                out[n] = _ZERO
+                n += 1
+            point_at = -1
+        for t in range(digits):
+            if t == point_at:
+                out[n] = _POINT
+                n += 1
+            s = start + t
+            if s >= point:
+                s += 1
+            out[n] = src[s]
+            n += 1
+        for _ in range(e - digits + 1):                  # an integral value's zeros (no ".0", as num)
+            out[n] = _ZERO
+            n += 1
+        return n
+    for t in range(digits):
+        if t == 1:
+            out[n] = _POINT
+            n += 1
+        s = start + t
+        if s >= point:
+            s += 1
+        out[n] = src[s]
+        n += 1
+    out[n] = 101                                         # 'e', a sign, at least two digits
+    out[n + 1] = _MINUS if e < 0 else _PLUS
+    n += 2
+    e = abs(e)
+    width = 3 if e >= 100 else 2
+    for p in range(width - 1, -1, -1):
+        out[n + p] = _ZERO + e % 10
+        e //= 10
+    return n + width
+
+
+@njit(**JIT)
+def _rows(src, width, per_line, tagged, integers, out):
+    """The flat JSON array `src` (orjson's bytes) as items of `width` numbers, `per_line` items a row,
+    into `out`; a tagged item's last number follows its ``>`` (``<a, b, c>, k``). Return the length.
+
+    Each number is copied as orjson wrote it, which is repr's text but for two notations mended here:
+    an integral value's ``.0`` is dropped (``-0.0`` becomes ``0``), and a number with an exponent or
+    below 1e-4 (``0.00001``, ``1.5e-7``; rare in a mesh) is rewritten by `_number`."""
+    n = 0
+    i = 1                                                # past '['
+    end = len(src) - 1                                   # the ']'
+    column = 0
+    in_row = 0
+    while i < end:
+        if column == 0:
+            if in_row == per_line:
+                for b in range(len(_ROW_BREAK)):
+                    out[n + b] = _ROW_BREAK[b]
+                n += len(_ROW_BREAK)
+                in_row = 0
+            elif n > 0:
+                out[n] = _COMMA
+                out[n + 1] = 32
+                n += 2
+            out[n] = 60                                  # '<'
+            n += 1
+        elif tagged and column == width - 1:
+            out[n] = 62                                  # '>, '
+            out[n + 1] = _COMMA
+            out[n + 2] = 32
+            n += 3
+        else:
+            out[n] = _COMMA
+            out[n + 1] = 32
+            n += 2
+        start = n
+        letters = 0                                      # OR of the bytes: bit 64 set by an 'e' only
+        while i < end:
+            c = src[i]
+            if c == _COMMA:
+                break
+            out[n] = c
+            letters |= c
+            n += 1
+            i += 1
+        if not integers:
+            first = start + 1 if out[start] == _MINUS else start
+            if letters & 64 or (n - first > 5 and out[first + 2] == _ZERO and out[first + 3] == _ZERO
+                                and out[first + 4] == _ZERO and out[first + 5] == _ZERO and out[first] == _ZERO):
+                n = _number(src, i - (n - start), i, out, start)
+            elif out[n - 1] == _ZERO and out[n - 2] == _POINT:
+                n -= 2                                   # integral: no ".0"
+                if n - first == 1 and out[first] == _ZERO:
+                    out[start] = _ZERO                   # -0 and 0: "0"
+                    n = start + 1
+        i += 1                                           # past the ','
+        column += 1
+        if column == width:
+            if not tagged:
+                out[n] = 62                              # '>'
+                n += 1
+            column = 0
+            in_row += 1
+    return n
+
+
+def sdl_text(json: bytes, count: int, width: int, per_line: int, *, tagged: bool = False,
+             integers: bool = False) -> bytes:
+    """orjson's `json` of `count` * `width` numbers (a flat array, finite) as mesh2 rows: `width`
+    numbers an item, `per_line` items a row, rows joined by ``,\\n    ``; `tagged`: each item's last
+    number is written after its ``>`` (a face and its texture index); `integers`: the numbers are
+    integers, copied as they are."""
+    out = np.empty(ITEM_BOUND * count * width + 1, dtype=np.uint8)
+    n = _rows(np.frombuffer(json, dtype=np.uint8), width, per_line, tagged, integers, out)
+    return out[:n].tobytes()
