@@ -19,7 +19,7 @@ import numpy as np
 import orjson
 
 from pov_export.errors import PovrayExportError
-from pov_export.rowtext import ROW_SEP, sdl_text
+from pov_export.rowtext import ROW_SEP, Items, sdl_text
 from tracer.printable import printable
 
 #: Largest colour channel POV-Ray holds (its colours are 32-bit floats).
@@ -87,6 +87,15 @@ def vector_rows(vectors, per_line: int = 4) -> bytes:
         return b""
     v = v.reshape(len(v), -1)
     return sdl_text(_json(v), len(v), v.shape[1], per_line)
+
+
+def vector_items(vectors) -> Items:
+    """(N, d) floats formatted once, each the text `vec` gives it, to be written as rows in any order
+    (`pov_export.rowtext.Items.rows`)."""
+    v = np.asarray(vectors, dtype=np.float64)
+    _require_finite(v)
+    v = v.reshape(len(v), -1)
+    return Items(_json(v), len(v), v.shape[1])
 
 
 def _json(values: np.ndarray) -> bytes:

@@ -12,12 +12,14 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 
 import numpy as np
+from numba import njit
 
-from pov_export.literals import ROW_SEP, index_rows, matrix, vec, vector_rows
+from pov_export.literals import ROW_SEP, index_rows, matrix, vec, vector_items, vector_rows
 from pov_export.materials import MaterialRef
 from pov_export.names import NameTable, comment
 from tracer import meshfacts
 from tracer.scene import MeshPrototype, Scene
+from tracer.vec import JIT
 
 #: Direction POV-Ray casts its inside test along for closed meshes (any generic direction).
 INSIDE_VECTOR = (0.2718281828, 0.5772156649, 0.7853981634)
@@ -46,6 +48,49 @@ def _vector_block(keyword: str, vectors: np.ndarray) -> Iterator[bytes]:
                                           for k in range(0, len(vectors), CHUNK)))
 
 
+def distinct_corner_rows(values: np.ndarray, corner_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, order) with values[rows][order] == values: per-corner values (3T, d) with each point's
+    corners that agree with its first corner (a smooth normal, a uv away from seams) sharing that
+    corner's row, so that it is formatted once. Equal floats have one text (0 and -0 both write "0")."""
+    order = np.empty(len(values), dtype=np.int64)
+    first = np.full(int(corner_points.max()) + 1 if len(values) else 0, -1, dtype=np.int64)
+    return _distinct(np.ascontiguousarray(values, dtype=np.float64), corner_points, first, order), order
+
+
+@njit(**JIT)
+def _distinct(values, corner_points, first, order):
+    """`distinct_corner_rows` in one pass: first[p] becomes point p's first corner, order[c] corner c's
+    row; returns the rows."""
+    rows = np.empty(len(values), dtype=np.int64)
+    count = 0
+    for c in range(len(values)):
+        f = first[corner_points[c]]
+        if f >= 0:
+            same = True
+            for k in range(values.shape[1]):
+                if values[c, k] != values[f, k]:
+                    same = False
+                    break
+            if same:
+                order[c] = order[f]
+                continue
+        else:
+            first[corner_points[c]] = c
+        rows[count] = c
+        order[c] = count
+        count += 1
+    return rows[:count]
+
+
+def _corner_vector_block(keyword: str, values: np.ndarray, corner_points: np.ndarray) -> Iterator[bytes]:
+    """`_vector_block` of per-corner values, each distinct value of a point formatted once
+    (`distinct_corner_rows`)."""
+    rows, order = distinct_corner_rows(values, corner_points)
+    items = vector_items(values[rows])
+    yield from _block(keyword, len(values), (items.rows(order[k:k + CHUNK], _PER_LINE)
+                                             for k in range(0, len(values), CHUNK)))
+
+
 def _index_block(keyword: str, triples: np.ndarray, texture: np.ndarray | None = None) -> Iterator[bytes]:
     return _block(keyword, len(triples), (
         index_rows(triples[k:k + CHUNK], None if texture is None else texture[k:k + CHUNK], _PER_LINE)
@@ -64,6 +109,7 @@ def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialR
     texture per triangle."""
     t = len(proto.triangles)
     corners = np.arange(3 * t).reshape(t, 3)
+    corner_points = proto.triangles.ravel()
     has_uvs = len(proto.corner_uvs) > 0
     # normal_indices and uv_indices are the same rows: made once when both are written
     shared = ([index_rows(corners[k:k + CHUNK], None, _PER_LINE) for k in range(0, t, CHUNK)]
@@ -76,9 +122,9 @@ def prototype_chunks(proto: MeshPrototype, ident: str, materials: list[MaterialR
     glass = mesh_interior(proto, materials)
     parts: list[Iterable[bytes]] = [_vector_block("vertex_vectors", proto.points)]
     if proto.smooth:
-        parts.append(_vector_block("normal_vectors", proto.corner_normals.reshape(-1, 3)))
+        parts.append(_corner_vector_block("normal_vectors", proto.corner_normals.reshape(-1, 3), corner_points))
     if has_uvs:
-        parts.append(_vector_block("uv_vectors", proto.corner_uvs.reshape(-1, 2)))
+        parts.append(_corner_vector_block("uv_vectors", proto.corner_uvs.reshape(-1, 2), corner_points))
     if len(used) > 1:
         entries = " ".join(f"texture {{ {materials[int(m)].for_uvs(has_uvs)} }}" for m in used)
         parts.append([f"  texture_list {{ {len(used)}, {entries} }}".encode()])

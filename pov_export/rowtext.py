@@ -115,14 +115,16 @@ def _number(src, i, j, out, n):
 
 
 @njit(**JIT)
-def _rows(src, width, per_line, tagged, integers, out):
+def _rows(src, width, per_line, tagged, integers, out, ends):
     """The flat JSON array `src` (orjson's bytes) as items of `width` numbers, `per_line` items a row,
-    into `out`; a tagged item's last number follows its ``>`` (``<a, b, c>, k``). Return the length.
+    into `out`; a tagged item's last number follows its ``>`` (``<a, b, c>, k``). Return the length;
+    ends[k] is where item k's text ends.
 
     Each number is copied as orjson wrote it, which is repr's text but for two notations mended here:
     an integral value's ``.0`` is dropped (``-0.0`` becomes ``0``), and a number with an exponent or
     below 1e-4 (``0.00001``, ``1.5e-7``; rare in a mesh) is rewritten by `_number`."""
     n = 0
+    item = 0
     i = 1                                                # past '['
     end = len(src) - 1                                   # the ']'
     column = 0
@@ -175,8 +177,49 @@ def _rows(src, width, per_line, tagged, integers, out):
             if not tagged:
                 out[n] = 62                              # '>'
                 n += 1
+            ends[item] = n
+            item += 1
             column = 0
             in_row += 1
+    return n
+
+
+@njit(**JIT)
+def _slots(text, ends, stride):
+    """The items of `text` (joined by ", ", item k ending at ends[k]) each at the start of a row of
+    `stride` bytes, and their lengths."""
+    table = np.zeros((len(ends), stride), dtype=np.uint8)
+    lengths = np.empty(len(ends), dtype=np.int64)
+    a = 0
+    for k in range(len(ends)):
+        lengths[k] = ends[k] - a
+        for i in range(lengths[k]):
+            table[k, i] = text[a + i]
+        a = ends[k] + 2
+    return table, lengths
+
+
+@njit(**JIT)
+def _gather(table, lengths, order, per_line, out):
+    """Items order[0], order[1]... of `table` (`_slots`) as rows of `per_line` items joined by ROW_SEP,
+    into `out` (a row of slack at its end); return the length. Each item is copied as its whole
+    slot, a fixed number of bytes, and the next one written over the slot's unused tail."""
+    n = 0
+    stride = table.shape[1]
+    for k in range(len(order)):
+        if k > 0:
+            if k % per_line == 0:
+                for b in range(len(_ROW_BREAK)):
+                    out[n + b] = _ROW_BREAK[b]
+                n += len(_ROW_BREAK)
+            else:
+                out[n] = _COMMA
+                out[n + 1] = 32
+                n += 2
+        item = order[k]
+        for b in range(stride):
+            out[n + b] = table[item, b]
+        n += lengths[item]
     return n
 
 
@@ -186,6 +229,32 @@ def sdl_text(json: bytes, count: int, width: int, per_line: int, *, tagged: bool
     numbers an item, `per_line` items a row, rows joined by ``,\\n    ``; `tagged`: each item's last
     number is written after its ``>`` (a face and its texture index); `integers`: the numbers are
     integers, copied as they are."""
-    out = np.empty(ITEM_BOUND * count * width + 1, dtype=np.uint8)
-    n = _rows(np.frombuffer(json, dtype=np.uint8), width, per_line, tagged, integers, out)
+    out, n, _ = _text(json, count, width, per_line, tagged, integers)
     return out[:n].tobytes()
+
+
+def _text(json: bytes, count: int, width: int, per_line: int, tagged: bool, integers: bool):
+    """(buffer, length, item ends) of `sdl_text`."""
+    out = np.empty(ITEM_BOUND * count * width + 1, dtype=np.uint8)
+    ends = np.empty(count, dtype=np.int64)
+    n = _rows(np.frombuffer(json, dtype=np.uint8), width, per_line, tagged, integers, out, ends)
+    return out, n, ends
+
+
+class Items:
+    """The items of orjson's `json` of `count` * `width` floats, formatted once, to be written in any
+    order and any number of times (`rows`): each of a mesh's distinct corner values is formatted once,
+    however many corners it has."""
+
+    def __init__(self, json: bytes, count: int, width: int):
+        text, _, ends = _text(json, count, width, count + 1, False, False)
+        longest = int(np.max(np.diff(ends, prepend=-2))) - 2 if count else 0
+        self.table, self.lengths = _slots(text, ends, -(-longest // 8) * 8)
+
+    def rows(self, order: np.ndarray, per_line: int) -> bytes:
+        """Items order[0], order[1]... as `sdl_text` writes rows."""
+        if len(order) == 0:
+            return b""
+        out = np.empty((self.table.shape[1] + len(ROW_SEP)) * (len(order) + 1), dtype=np.uint8)
+        n = _gather(self.table, self.lengths, np.asarray(order, dtype=np.int64), per_line, out)
+        return out[:n].tobytes()

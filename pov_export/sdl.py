@@ -23,6 +23,7 @@ from pov_export.materials import declare_materials
 from pov_export.meshes import meshes_sdl
 from pov_export.names import NameTable, comment
 from pov_export.shapes import shapes_sdl
+from pov_export.stream import write_pieces
 from tracer import atomic
 from tracer.printable import printable
 from tracer.scene import Scene
@@ -107,15 +108,15 @@ def export_warnings(scene: Scene) -> list[str]:
 
 
 def write_sdl(scene: Scene, path, *, source_note: str = "") -> Path:
-    """Stream the SDL to `path` atomically (temporary file in the same directory, then rename), and
+    """Stream the SDL to `path` atomically (temporary file in the same directory, then rename; written
+    from a second thread while the next pieces are formatted, `pov_export.stream`), and
     beside it the image files it reads (textures, `pov_export.textures`; a latlong dome:
     ``<stem>.env.exr``; float EXR). If the SDL cannot be written, neither are they."""
     from pov_export.textures import write_texture_files
     env_file = env_file_for(path)
     with atomic.atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            for piece in sdl_chunks(scene, source_note=source_note, env_file=env_file):
-                f.write(piece.encode("ascii") if isinstance(piece, str) else piece)
+        write_pieces(tmp, (piece.encode("ascii") if isinstance(piece, str) else piece
+                           for piece in sdl_chunks(scene, source_note=source_note, env_file=env_file)))
         write_texture_files(scene, Path(path).parent)
         write_files(environment_files(scene, env_file), Path(path).parent)
     return Path(path)

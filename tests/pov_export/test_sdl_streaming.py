@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import povscenes
-from pov_export import meshes, render_povray, scene_to_sdl, write_sdl
+from pov_export import meshes, render_povray, scene_to_sdl, stream, write_sdl
 from pov_export.literals import index_rows, num, vec, vector_rows
 from pov_export.sdl import sdl_chunks
 from povtest import needs_povray, unexpected_warnings
@@ -99,6 +99,14 @@ def test_numbers_in_every_notation_orjson_and_repr_write_differently():
                        [1e15, -9.5e15, 0.5], [-1e-4, 1.2345e-4, 7e-10]])
     assert vector_rows(values).decode() == one_by_one(values)
     assert vector_rows(values, per_line=2).decode() == one_by_one(values, per_line=2)
+
+
+def test_corners_that_agree_with_their_points_first_corner_share_its_row():
+    # points 0 1 2 | 0 2 3: point 0's second corner (3) agrees, point 2's (4) does not; -0 equals 0
+    values = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [1.0, -0.0], [3.5, 0.0], [4.0, 0.0]])
+    rows, order = meshes.distinct_corner_rows(values, np.array([0, 1, 2, 0, 2, 3]))
+    assert rows.tolist() == [0, 1, 2, 4, 5] and order.tolist() == [0, 1, 2, 0, 3, 4]
+    assert np.array_equal(values[rows][order], values)
 
 
 def _items(text: str, keyword: str) -> str:
@@ -223,3 +231,23 @@ def test_is_closed_counts_each_edge_by_position():
     # face 1-2-3 on its own three copies of the corners (split vertices): the same closed surface
     split = np.concatenate([_TETRA_POINTS[:4], _TETRA_POINTS[1:4]])
     assert meshes.is_closed(_proto([[0, 2, 1], [0, 1, 3], [0, 3, 2], [4, 5, 6]], split))
+
+
+def test_write_pieces_writes_every_piece_in_order_through_its_flushes(tmp_path, monkeypatch):
+    monkeypatch.setattr(stream, "FLUSH_BYTES", 10)        # a flush to disk every other piece
+    pieces = [bytes([65 + k % 26]) * 7 for k in range(50)]
+    assert stream.write_pieces(tmp_path / "out", iter(pieces)) == 350
+    assert (tmp_path / "out").read_bytes() == b"".join(pieces)
+
+
+def test_a_failing_write_is_raised_to_the_caller_and_stops_the_formatting(tmp_path):
+    pulled = []
+
+    def pieces():
+        for k in range(1000):
+            pulled.append(k)
+            yield "not bytes" if k == 3 else b"x"        # the writer's f.write raises TypeError
+
+    with pytest.raises(TypeError):
+        stream.write_pieces(tmp_path / "out", pieces())
+    assert len(pulled) <= 4 + stream.DEPTH + 2           # the producer stopped soon after
