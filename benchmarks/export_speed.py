@@ -1,17 +1,22 @@
-"""How fast is `whitted export` on a large mesh? Seconds and MB/s to write the SDL of a 2 M-triangle scene.
+"""How fast is `whitted export` on a large mesh? Seconds, M triangles/s and MB/s to write the SDL.
 
-    .venv/bin/python benchmarks/export_speed.py [--triangles 2000000] [--repeats 1] [--flat] [--no-uvs]
+    .venv/bin/python benchmarks/export_speed.py [--triangles 200000 2000000] [--repeats 3]
+                                                 [--kinds per-corner faceted]
 
-The scene is built in memory (no USD load): one wavy grid mesh with per-corner normals and uvs, as a
-USD Mesh with faceVarying normals and st becomes, its values float32 widened to float64 as USD's
-point3f/normal3f/texCoord2f give them. The timed part is what `whitted export` does after loading:
-`export_warnings`, then `write_sdl` (streamed into a temporary file, then renamed). Prints the
-machine, the sizes, and the median seconds and MB/s over the repeats.
+Each scene is built in memory (no USD load): one wavy grid mesh, faceted (no normals, no uvs) or
+with per-corner normals and uvs, as a USD Mesh with faceVarying normals and st becomes, its values
+float32 widened to float64 as USD's point3f/normal3f/texCoord2f give them. The timed part is what
+`whitted export` does after loading: `export_warnings`, then `write_sdl` (streamed into a temporary
+file, fsynced, renamed). Every run writes a new file (the last one deleted and the page cache
+synced first, untimed), as an export to a new path does. Prints the machine, the load average
+(the machine may be shared: figures taken at a load above its cores are pessimistic) and, per
+mesh, the median over the repeats.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import sys
@@ -67,34 +72,47 @@ def export_once(scene, out: Path) -> tuple[float, float]:
     return t1 - t0, time.perf_counter() - t1
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--triangles", type=int, default=2_000_000)
-    ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--flat", action="store_true", help="no per-corner normals (a faceted mesh)")
-    ap.add_argument("--no-uvs", action="store_true", help="no texture coordinates")
-    a = ap.parse_args()
+KINDS = {"per-corner": dict(normals=True, uvs=True), "faceted": dict(normals=False, uvs=False)}
 
-    t0 = time.perf_counter()
-    scene = grid_scene(a.triangles, normals=not a.flat, uvs=not a.no_uvs)
-    proto = scene.meshes.prototypes[0]
-    print(f"machine: {machine()}")
-    print(f"scene: {len(proto.triangles):,} triangles, {len(proto.points):,} points, "
-          f"per-corner normals {'yes' if proto.smooth else 'no'}, uvs {'yes' if len(proto.corner_uvs) else 'no'} "
-          f"(built in {time.perf_counter() - t0:.1f} s)")
+
+def time_kind(triangles: int, kind: str, repeats: int, tmp: Path) -> dict:
+    """Median seconds (export_warnings, write_sdl, total) over `repeats` exports of one grid."""
+    scene = grid_scene(triangles, **KINDS[kind])
+    out = tmp / "grid.pov"
     runs = []
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "grid.pov"
-        for _ in range(a.repeats):
-            warn_s, write_s = export_once(scene, out)
-            runs.append((warn_s, write_s, out.stat().st_size))
+    for _ in range(repeats):
+        out.unlink(missing_ok=True)
+        os.sync()
+        runs.append(export_once(scene, out))
     warn_s = statistics.median(r[0] for r in runs)
     write_s = statistics.median(r[1] for r in runs)
-    mb = runs[0][2] / 1e6
-    total = warn_s + write_s
-    print(f"\n| SDL size | export_warnings | write_sdl | total | throughput |\n|---|---|---|---|---|\n"
-          f"| {mb:.1f} MB | {warn_s:.2f} s | {write_s:.2f} s | {total:.2f} s | {mb / total:.1f} MB/s |")
-    print(f"\nmedian of {a.repeats} run(s)")
+    total = statistics.median(r[0] + r[1] for r in runs)
+    return dict(kind=kind, triangles=len(scene.meshes.prototypes[0].triangles), mb=out.stat().st_size / 1e6,
+                warn=warn_s, write=write_s, total=total)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--triangles", type=int, nargs="+", default=[200_000, 2_000_000])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--kinds", nargs="+", choices=sorted(KINDS), default=["per-corner", "faceted"])
+    a = ap.parse_args()
+    print(f"machine: {machine()}")
+    print(f"load average at the start: {os.getloadavg()[0]:.1f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        export_once(grid_scene(1000), Path(tmp) / "warm.pov")
+        print(f"first export of a 1,000-triangle grid (compiled code loaded or compiled): "
+              f"{time.perf_counter() - t0:.2f} s, untimed below\n")
+        print("| mesh | triangles | SDL | export_warnings | write_sdl | total | M triangles/s | MB/s | load |\n"
+              "|---|---|---|---|---|---|---|---|---|")
+        for triangles in a.triangles:
+            for kind in a.kinds:
+                r = time_kind(triangles, kind, a.repeats, Path(tmp))
+                print(f"| {r['kind']} | {r['triangles']:,} | {r['mb']:.0f} MB | {r['warn']:.2f} s | "
+                      f"{r['write']:.2f} s | {r['total']:.2f} s | {r['triangles'] / r['total'] / 1e6:.2f} | "
+                      f"{r['mb'] / r['total']:.0f} | {os.getloadavg()[0]:.1f} |", flush=True)
+    print(f"\nmedians of {a.repeats} run(s); load: the 1-minute load average after the runs")
     return 0
 
 

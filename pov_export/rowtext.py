@@ -1,25 +1,29 @@
-"""orjson's text of a mesh array rewritten as mesh2 rows, in one compiled pass over the bytes.
+"""The compiled twin of `pov_export.literals.vector_rows`/`index_rows`, for very large meshes: the
+same text, from orjson's and one compiled pass over its bytes.
 
 orjson writes each float's shortest round-trip digits (the digits Python's repr writes) fast, but in
-its own notation and as JSON. `sdl_text` reads those digits back and writes each number as
+its own notation and as JSON. `_rows` reads those digits back and writes each number as
 `pov_export.literals.num` would (repr's notation: scientific below 1e-4 and from 1e16 on, ``.0``
-dropped, ``-0`` as ``0``) and the JSON structure as ``<a, b, c>, <d, e, f>,\\n    ...`` rows, so a
-mesh's text costs one orjson call and one pass, not a Python call per number.
+dropped, ``-0`` as ``0``) and the JSON structure as ``<a, b, c>, <d, e, f>,\\n    ...`` rows.
+`Items` formats values once to write them many times (a smooth mesh's corners).
+
+The first compiled call in a process costs Numba's start (its target registries, about 1.6 s,
+whatever the function), so `pov_export.meshes` takes this path only for a scene whose meshes make
+millions of rows, where it is repaid.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import orjson
 from numba import njit
 
+from pov_export.literals import ROW_SEP, require_finite
 from tracer.vec import JIT
 
 #: Longest text of one item's number and separators: a 17-digit float in scientific notation
 #: (``-1.2345678901234567e-308``, 24) plus ``,\n    `` (6), ``<``, and ``>, `` of a tagged face (3).
 ITEM_BOUND = 34
-
-#: Separator between rows of a mesh2 block.
-ROW_SEP = b",\n    "
 
 _COMMA, _POINT, _MINUS, _PLUS, _ZERO = 44, 46, 45, 43, 48
 _ROW_BREAK = np.frombuffer(ROW_SEP, dtype=np.uint8)
@@ -223,18 +227,78 @@ def _gather(table, lengths, order, per_line, out):
     return n
 
 
-def sdl_text(json: bytes, count: int, width: int, per_line: int, *, tagged: bool = False,
-             integers: bool = False) -> bytes:
-    """orjson's `json` of `count` * `width` numbers (a flat array, finite) as mesh2 rows: `width`
-    numbers an item, `per_line` items a row, rows joined by ``,\\n    ``; `tagged`: each item's last
-    number is written after its ``>`` (a face and its texture index); `integers`: the numbers are
-    integers, copied as they are."""
-    out, n, _ = _text(json, count, width, per_line, tagged, integers)
+def vector_rows(vectors, per_line: int = 4) -> bytes:
+    """`pov_export.literals.vector_rows`: the same text."""
+    v = _floats(vectors)
+    out, n, _ = _text(_json(v), len(v), v.shape[1] if v.ndim == 2 else 0, per_line, False, False)
     return out[:n].tobytes()
 
 
+def index_rows(triples, tags=None, per_line: int = 4) -> bytes:
+    """`pov_export.literals.index_rows`: the same text."""
+    t = np.asarray(triples, dtype=np.int64)
+    if tags is not None:
+        t = np.column_stack([t, np.asarray(tags, dtype=np.int64)])
+    out, n, _ = _text(_json(t), len(t), t.shape[1] if len(t) else 0, per_line, tags is not None, True)
+    return out[:n].tobytes()
+
+
+def vector_items(vectors) -> "Items":
+    """(N, d) floats formatted once, each as `pov_export.literals.vec` writes it, to be written as
+    rows in any order (`Items.rows`)."""
+    v = _floats(vectors)
+    return Items(_json(v), len(v), v.shape[1] if v.ndim == 2 else 0)
+
+
+def distinct_corner_rows(values: np.ndarray, corner_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, order) with values[rows][order] == values: per-corner values (3T, d) with each point's
+    corners that agree with its first corner (a smooth normal, a uv away from seams) sharing that
+    corner's row, so that it is formatted once (`Items`). Equal floats have one text (0 and -0 both write "0")."""
+    order = np.empty(len(values), dtype=np.int64)
+    first = np.full(int(corner_points.max()) + 1 if len(values) else 0, -1, dtype=np.int64)
+    return _distinct(np.ascontiguousarray(values, dtype=np.float64), corner_points, first, order), order
+
+
+@njit(**JIT)
+def _distinct(values, corner_points, first, order):
+    """`distinct_corner_rows` in one pass: first[p] becomes point p's first corner, order[c] corner c's
+    row; returns the rows."""
+    rows = np.empty(len(values), dtype=np.int64)
+    count = 0
+    for c in range(len(values)):
+        f = first[corner_points[c]]
+        if f >= 0:
+            same = True
+            for k in range(values.shape[1]):
+                if values[c, k] != values[f, k]:
+                    same = False
+                    break
+            if same:
+                order[c] = order[f]
+                continue
+        else:
+            first[corner_points[c]] = c
+        rows[count] = c
+        order[c] = count
+        count += 1
+    return rows[:count]
+
+
+def _floats(vectors) -> np.ndarray:
+    v = np.asarray(vectors, dtype=np.float64)
+    require_finite(v)
+    return v.reshape(len(v), -1) if v.size else v
+
+
+def _json(values: np.ndarray) -> bytes:
+    """orjson's text of `values` as one flat array."""
+    return orjson.dumps(np.ascontiguousarray(values).ravel(), option=orjson.OPT_SERIALIZE_NUMPY)
+
+
 def _text(json: bytes, count: int, width: int, per_line: int, tagged: bool, integers: bool):
-    """(buffer, length, item ends) of `sdl_text`."""
+    """(buffer, length, item ends) of the rows of orjson's `json` of `count` * `width` numbers (finite):
+    `width` numbers an item, `per_line` items a row; `tagged`: each item's last number follows its
+    ``>`` (a face and its texture index); `integers`: the numbers are integers, copied as they are."""
     out = np.empty(ITEM_BOUND * count * width + 1, dtype=np.uint8)
     ends = np.empty(count, dtype=np.int64)
     n = _rows(np.frombuffer(json, dtype=np.uint8), width, per_line, tagged, integers, out, ends)
@@ -252,7 +316,7 @@ class Items:
         self.table, self.lengths = _slots(text, ends, -(-longest // 8) * 8)
 
     def rows(self, order: np.ndarray, per_line: int) -> bytes:
-        """Items order[0], order[1]... as `sdl_text` writes rows."""
+        """Items order[0], order[1]... as `vector_rows` writes rows."""
         if len(order) == 0:
             return b""
         out = np.empty((self.table.shape[1] + len(ROW_SEP)) * (len(order) + 1), dtype=np.uint8)

@@ -1,5 +1,6 @@
 """Mesh data is written a whole array at a time and streamed in chunks: the text is the one
-`num`/`vec` give number by number, every float reads back exactly, chunk boundaries do not show,
+`num`/`vec` give number by number, by the interpreted path (`pov_export.literals`) and its compiled
+twin (`pov_export.rowtext`) alike, every float reads back exactly, chunk boundaries do not show,
 and a failed write leaves nothing behind."""
 
 import re
@@ -9,7 +10,8 @@ import pytest
 
 import povscenes
 from pov_export import meshes, render_povray, scene_to_sdl, stream, write_sdl
-from pov_export.literals import index_rows, num, vec, vector_rows
+from pov_export import literals, rowtext
+from pov_export.literals import num, vec
 from pov_export.sdl import sdl_chunks
 from povtest import needs_povray, unexpected_warnings
 from tracer.builder import SceneBuilder, look_at_camera
@@ -18,6 +20,10 @@ from tracer.scene import MeshPrototype, Settings
 EDGES = [0.0, -0.0, 1.0, -3.0, 0.1, 1 / 3, 1e-4, np.nextafter(1e-4, 0.0), np.nextafter(1e-4, 1.0), 1e-5,
          -1.25e-5, 1e-7, 5e-324, -1e-300, 1e15, 9999999999999998.0, 1e16, 2.0 ** 53 + 2, 1e22,
          1.7976931348623157e308, 123456789012345.6]
+
+
+#: The two writers of mesh rows, which must write the same text.
+FORMATTERS = pytest.mark.parametrize("fmt", [literals, rowtext], ids=["interpreted", "compiled"])
 
 
 def one_by_one(vectors, per_line=4) -> str:
@@ -34,50 +40,56 @@ def random_floats(n, seed=3):
 
 
 @pytest.mark.parametrize("d, n", [(3, 1), (3, 7), (2, 9), (3, 4000), (2, 4002)])
-def test_vector_rows_is_the_text_vec_writes(d, n):
+@FORMATTERS
+def test_vector_rows_is_the_text_vec_writes(d, n, fmt):
     values = np.concatenate([EDGES, random_floats(n * d)])[:n * d].reshape(n, d)
-    assert vector_rows(values).decode() == one_by_one(values)
+    assert fmt.vector_rows(values).decode() == one_by_one(values)
 
 
-def test_small_magnitudes_where_orjson_and_repr_notations_differ():
+@FORMATTERS
+def test_small_magnitudes_where_orjson_and_repr_notations_differ(fmt):
     rng = np.random.default_rng(11)
     values = rng.choice([-1.0, 1.0], 6000) * 10.0 ** rng.uniform(-11.0, -3.5, 6000)
     values[::5] += 10.0    # 10.0000x: a small tail inside a longer number stays as it is
-    assert vector_rows(values.reshape(-1, 3)).decode() == one_by_one(values.reshape(-1, 3))
+    assert fmt.vector_rows(values.reshape(-1, 3)).decode() == one_by_one(values.reshape(-1, 3))
 
 
 @pytest.mark.parametrize("share", [0.01, 0.5])   # few integral values (each written by num), many (.0 stripped)
-def test_integral_values_lose_their_point_zero(share):
+@FORMATTERS
+def test_integral_values_lose_their_point_zero(share, fmt):
     rng = np.random.default_rng(13)
     values = rng.normal(size=(20000, 3))
     pick = rng.random(values.shape) < share
     values[pick] = rng.choice([0.0, -0.0, 1.0, -3.0, 1e17, 2.0 ** 60], pick.sum())
-    assert vector_rows(values).decode() == one_by_one(values)
+    assert fmt.vector_rows(values).decode() == one_by_one(values)
 
 
-def test_every_number_reads_back_exactly():
+@FORMATTERS
+def test_every_number_reads_back_exactly(fmt):
     values = np.concatenate([EDGES, random_floats(30000)]).reshape(-1, 3)
-    text = vector_rows(values).decode()
+    text = fmt.vector_rows(values).decode()
     tokens = re.findall(r"[^<>,\s]+", text)
     assert np.array_equal(np.array([float(t) for t in tokens]), (values + 0.0).ravel())
     assert all(t == num(float(t)) for t in tokens[:len(EDGES)])
 
 
-def test_a_non_finite_number_is_refused_like_num():
+@FORMATTERS
+def test_a_non_finite_number_is_refused_like_num(fmt):
     with pytest.raises(ValueError, match="cannot write a non-finite number to SDL: nan"):
-        vector_rows(np.array([[0.0, np.nan, 1.0]]))
+        fmt.vector_rows(np.array([[0.0, np.nan, 1.0]]))
     with pytest.raises(ValueError, match="cannot write a non-finite number to SDL: inf"):
-        vector_rows(np.array([[np.inf, 0.0, 1.0]]))
+        fmt.vector_rows(np.array([[np.inf, 0.0, 1.0]]))
 
 
-def test_index_rows_with_and_without_texture_indices():
+@FORMATTERS
+def test_index_rows_with_and_without_texture_indices(fmt):
     tri = np.arange(21).reshape(7, 3)
     tags = np.array([0, 1, 2, 0, 1, 2, 10])
     plain = [f"<{a}, {b}, {c}>" for a, b, c in tri]
     tagged = [f"<{a}, {b}, {c}>, {k}" for (a, b, c), k in zip(tri, tags)]
     join = lambda items: ",\n    ".join(", ".join(items[k:k + 4]) for k in range(0, len(items), 4))  # noqa: E731
-    assert index_rows(tri).decode() == join(plain)
-    assert index_rows(tri, tags).decode() == join(tagged)
+    assert fmt.index_rows(tri).decode() == join(plain)
+    assert fmt.index_rows(tri, tags).decode() == join(tagged)
 
 
 def _big_mesh_scene(triangles: int):
@@ -92,19 +104,20 @@ def _big_mesh_scene(triangles: int):
     return b.build(look_at_camera((0, 0, 10), (0, 0, 0)))
 
 
-def test_numbers_in_every_notation_orjson_and_repr_write_differently():
+@FORMATTERS
+def test_numbers_in_every_notation_orjson_and_repr_write_differently(fmt):
     """Exponents of one, two and three digits, both signs, negative values, an integral value with and
     without its zeros, next to positional ones: `pov_export.rowtext` rewrites each as num does."""
     values = np.array([[-1.5e-7, 2e-5, -0.00012], [1e16, -1.25e+100, 5e-324], [-0.0, 100.0, -120000.0],
                        [1e15, -9.5e15, 0.5], [-1e-4, 1.2345e-4, 7e-10]])
-    assert vector_rows(values).decode() == one_by_one(values)
-    assert vector_rows(values, per_line=2).decode() == one_by_one(values, per_line=2)
+    assert fmt.vector_rows(values).decode() == one_by_one(values)
+    assert fmt.vector_rows(values, per_line=2).decode() == one_by_one(values, per_line=2)
 
 
 def test_corners_that_agree_with_their_points_first_corner_share_its_row():
     # points 0 1 2 | 0 2 3: point 0's second corner (3) agrees, point 2's (4) does not; -0 equals 0
     values = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [1.0, -0.0], [3.5, 0.0], [4.0, 0.0]])
-    rows, order = meshes.distinct_corner_rows(values, np.array([0, 1, 2, 0, 2, 3]))
+    rows, order = rowtext.distinct_corner_rows(values, np.array([0, 1, 2, 0, 2, 3]))
     assert rows.tolist() == [0, 1, 2, 4, 5] and order.tolist() == [0, 1, 2, 0, 3, 4]
     assert np.array_equal(values[rows][order], values)
 
@@ -148,8 +161,11 @@ def _kind_scene(kind: str):
 KINDS = ["faceted", "normals", "uvs", "both", "duplicates"]
 
 
+@pytest.mark.parametrize("compiled", [False, True], ids=["interpreted", "compiled"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_each_block_of_each_kind_of_mesh_is_the_text_vec_writes(kind):
+def test_each_block_of_each_kind_of_mesh_is_the_text_vec_writes(kind, compiled, monkeypatch):
+    if compiled:
+        monkeypatch.setattr(meshes, "COMPILED_FROM", 0)
     scene = _kind_scene(kind)
     proto = scene.meshes.prototypes[0]
     text = scene_to_sdl(scene)
@@ -172,12 +188,30 @@ def test_each_block_of_each_kind_of_mesh_is_the_text_vec_writes(kind):
 
 @needs_povray
 @pytest.mark.parametrize("kind", KINDS)
-def test_povray_parses_each_kind_of_mesh(kind, tmp_path):
+def test_povray_parses_each_kind_of_mesh(kind, tmp_path, monkeypatch):
+    monkeypatch.setattr(meshes, "COMPILED_FROM", 0)     # the compiled twin's text (the same as the other's)
     result = render_povray(_kind_scene(kind), keep_sdl=tmp_path / "mesh.pov", threads=1)
     assert result.image.shape == (12, 16, 3) and unexpected_warnings(result) == []
 
 
-def test_chunk_boundaries_do_not_show():
+def test_the_compiled_twin_writes_scenes_of_COMPILED_FROM_mesh_rows_and_more(monkeypatch):
+    scene = _kind_scene("both")
+    rows = meshes.mesh_rows(scene.meshes.prototypes[0])
+    assert rows == 202 + 200 + 2 * 4 * 200          # points, faces; normals and uvs: 3 values + 1 triple a face
+    calls = []
+    for fmt in (literals, rowtext):
+        monkeypatch.setattr(fmt, "vector_rows", lambda *a, real=fmt.vector_rows, fmt=fmt: calls.append(fmt) or real(*a))
+    for threshold, expected in ((rows + 1, literals), (rows, rowtext)):
+        monkeypatch.setattr(meshes, "COMPILED_FROM", threshold)
+        calls.clear()
+        scene_to_sdl(scene)
+        assert set(calls) == {expected}
+
+
+@pytest.mark.parametrize("compiled", [False, True], ids=["interpreted", "compiled"])
+def test_chunk_boundaries_do_not_show(compiled, monkeypatch):
+    if compiled:
+        monkeypatch.setattr(meshes, "COMPILED_FROM", 0)
     n = meshes.CHUNK + 5
     scene = _big_mesh_scene(n)
     text = scene_to_sdl(scene)
