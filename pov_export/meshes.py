@@ -29,10 +29,11 @@ _PER_LINE = 4
 #: Vectors (or faces) formatted and written at a time: the SDL streams, whatever the mesh's size.
 CHUNK = 1 << 16
 #: Mesh rows (points, faces, per-corner values and their index triples) from which a scene's meshes
-#: are written by `pov_export.rowtext`: about where its saving (some 0.3 of the interpreted path's
-#: 0.5 us a row, on a 2-core EPYC) repays Numba's start in a process (about 1.6 s), which a small
-#: `whitted export` would otherwise pay for nothing.
-COMPILED_FROM = 4_000_000
+#: are written by `pov_export.rowtext`: about where its saving (0.3 of the interpreted path's 0.5 us
+#: of CPU a row, measured on a 2-core EPYC) repays the compiled path's start in a process (Numba's
+#: target registries and the cached functions: 0.65 s of CPU), which a small `whitted export` would
+#: otherwise pay for nothing.
+COMPILED_FROM = 2_500_000
 
 
 def is_closed(proto: MeshPrototype) -> bool:

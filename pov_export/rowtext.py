@@ -7,9 +7,9 @@ its own notation and as JSON. `_rows` reads those digits back and writes each nu
 dropped, ``-0`` as ``0``) and the JSON structure as ``<a, b, c>, <d, e, f>,\\n    ...`` rows.
 `Items` formats values once to write them many times (a smooth mesh's corners).
 
-The first compiled call in a process costs Numba's start (its target registries, about 1.6 s,
-whatever the function), so `pov_export.meshes` takes this path only for a scene whose meshes make
-millions of rows, where it is repaid.
+The first compiled call in a process costs Numba's start (its target registries and the cached
+functions, 0.65 s of CPU on the benchmark machine), so `pov_export.meshes` takes this path only for
+a scene whose meshes make millions of rows, where it is repaid.
 """
 
 from __future__ import annotations
