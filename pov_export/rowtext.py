@@ -75,31 +75,19 @@ def _number(src, i, j, out, n):
     e = before - 1 - first + exponent                    # decimal exponent of the first digit
     digits = last - first + 1
     start = i + first                                    # src index of digit t: start + t (+1 past the point)
-    if -4 <= e <= 15:                                    # repr's positional range
-        point_at = e + 1                                 # the point goes before this digit
-        if e < 0:
+    positional = -4 <= e <= 15                           # repr's positional range
+    point_at = 1                                         # the point goes before this digit
+    if positional:
+        point_at = e + 1 if e >= 0 else -1
+        if e < 0:                                        # 0.000ddd
             out[n] = _ZERO
             out[n + 1] = _POINT
             n += 2
             for _ in range(-e - 1):
                 out[n] = _ZERO
                 n += 1
-            point_at = -1
-        for t in range(digits):
-            if t == point_at:
-                out[n] = _POINT
-                n += 1
-            s = start + t
-            if s >= point:
-                s += 1
-            out[n] = src[s]
-            n += 1
-        for _ in range(e - digits + 1):                  # an integral value's zeros (no ".0", as num)
-            out[n] = _ZERO
-            n += 1
-        return n
     for t in range(digits):
-        if t == 1:
+        if t == point_at:
             out[n] = _POINT
             n += 1
         s = start + t
@@ -107,6 +95,11 @@ def _number(src, i, j, out, n):
             s += 1
         out[n] = src[s]
         n += 1
+    if positional:
+        for _ in range(e - digits + 1):                  # an integral value's zeros (no ".0", as num)
+            out[n] = _ZERO
+            n += 1
+        return n
     out[n] = 101                                         # 'e', a sign, at least two digits
     out[n + 1] = _MINUS if e < 0 else _PLUS
     n += 2

@@ -122,6 +122,17 @@ def test_corners_that_agree_with_their_points_first_corner_share_its_row():
     assert np.array_equal(values[rows][order], values)
 
 
+@pytest.mark.parametrize("text", ["0.1", "-0.25", "0.00012", "1.2e-4", "1.5e-1", "12.5e-1", "0.000015", "1.5e-7",
+                                  "-1e+16", "1e16", "123.0", "1e2", "0.0", "-0.0", "100.0", "5e-324", "0.001e3",
+                                  "1.7976931348623157e+308", "9999999999999998.0"])
+def test_the_compiled_number_rewrite_writes_any_notation_as_num(text):
+    """`rowtext._number` on notations orjson writes and ones it does not (1.2e-4, 12.5e-1, 1e2)."""
+    src = np.frombuffer(text.encode(), dtype=np.uint8)
+    out = np.zeros(64, dtype=np.uint8)
+    n = rowtext._number(src, 0, len(src), out, 0)
+    assert out[:n].tobytes().decode() == num(float(text))
+
+
 def _items(text: str, keyword: str) -> str:
     return re.search(keyword + r" \{ \d+,\n    (.*?) \}", text, re.S).group(1)
 
