@@ -62,21 +62,36 @@ def grid_scene(triangles: int, normals: bool = True, uvs: bool = True):
     return builder.build(look_at_camera((0.0, 6.0, 9.0), (0.0, 0.0, 0.0)), source="(benchmark grid)")
 
 
-def export_once(scene, out: Path) -> tuple[float, float]:
-    """(seconds for export_warnings, seconds for write_sdl): `whitted export` after its load."""
+def export_once(scene, out: Path) -> tuple[float, float, float]:
+    """(seconds for export_warnings, seconds for write_sdl, CPU seconds of both, every thread's):
+    `whitted export` after its load."""
     from pov_export.sdl import export_warnings, write_sdl
+    c0 = time.process_time()
     t0 = time.perf_counter()
     export_warnings(scene)
     t1 = time.perf_counter()
     write_sdl(scene, out)
-    return t1 - t0, time.perf_counter() - t1
+    return t1 - t0, time.perf_counter() - t1, time.process_time() - c0
+
+
+def warm_up(tmp: Path) -> float:
+    """Export a small grid by the compiled path, whatever its size (Numba's start, the cached functions
+    loaded): CPU seconds beyond the same export by the interpreted path."""
+    from pov_export import meshes
+    small = grid_scene(1000)
+    interpreted = export_once(small, tmp / "warm.pov")[2]
+    kept, meshes.COMPILED_FROM = meshes.COMPILED_FROM, 0
+    try:
+        return export_once(small, tmp / "warm.pov")[2] - interpreted
+    finally:
+        meshes.COMPILED_FROM = kept
 
 
 KINDS = {"per-corner": dict(normals=True, uvs=True), "faceted": dict(normals=False, uvs=False)}
 
 
 def time_kind(triangles: int, kind: str, repeats: int, tmp: Path) -> dict:
-    """Median seconds (export_warnings, write_sdl, total) over `repeats` exports of one grid."""
+    """Median seconds (export_warnings, write_sdl, total, CPU) over `repeats` exports of one grid."""
     scene = grid_scene(triangles, **KINDS[kind])
     out = tmp / "grid.pov"
     runs = []
@@ -88,7 +103,7 @@ def time_kind(triangles: int, kind: str, repeats: int, tmp: Path) -> dict:
     write_s = statistics.median(r[1] for r in runs)
     total = statistics.median(r[0] + r[1] for r in runs)
     return dict(kind=kind, triangles=len(scene.meshes.prototypes[0].triangles), mb=out.stat().st_size / 1e6,
-                warn=warn_s, write=write_s, total=total)
+                warn=warn_s, write=write_s, total=total, cpu=statistics.median(r[2] for r in runs))
 
 
 def main() -> int:
@@ -97,22 +112,22 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--kinds", nargs="+", choices=sorted(KINDS), default=["per-corner", "faceted"])
     a = ap.parse_args()
+    from pov_export import meshes
     print(f"machine: {machine()}")
     print(f"load average at the start: {os.getloadavg()[0]:.1f}")
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        export_once(grid_scene(1000), Path(tmp) / "warm.pov")
-        print(f"first export of a 1,000-triangle grid (compiled code loaded or compiled): "
-              f"{time.perf_counter() - t0:.2f} s, untimed below\n")
-        print("| mesh | triangles | SDL | export_warnings | write_sdl | total | M triangles/s | MB/s | load |\n"
-              "|---|---|---|---|---|---|---|---|---|")
+        print(f"start of the compiled path (pov_export.rowtext, for {meshes.COMPILED_FROM:,} mesh rows and "
+              f"more): {warm_up(Path(tmp)):.2f} s of CPU, once a process, not in the figures below\n")
+        print("| mesh | triangles | SDL | export_warnings | write_sdl | total | M triangles/s | MB/s | CPU | load |\n"
+              "|---|---|---|---|---|---|---|---|---|---|")
         for triangles in a.triangles:
             for kind in a.kinds:
                 r = time_kind(triangles, kind, a.repeats, Path(tmp))
                 print(f"| {r['kind']} | {r['triangles']:,} | {r['mb']:.0f} MB | {r['warn']:.2f} s | "
                       f"{r['write']:.2f} s | {r['total']:.2f} s | {r['triangles'] / r['total'] / 1e6:.2f} | "
-                      f"{r['mb'] / r['total']:.0f} | {os.getloadavg()[0]:.1f} |", flush=True)
-    print(f"\nmedians of {a.repeats} run(s); load: the 1-minute load average after the runs")
+                      f"{r['mb'] / r['total']:.0f} | {r['cpu']:.2f} s | {os.getloadavg()[0]:.1f} |", flush=True)
+    print(f"\nmedians of {a.repeats} run(s); CPU: seconds of CPU of every thread (the load does not inflate "
+          "them as it does the wall clock); load: the 1-minute load average after the runs")
     return 0
 
 
