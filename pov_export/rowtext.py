@@ -185,7 +185,7 @@ def _rows(src, width, per_line, tagged, integers, out, ends):
 def _slots(text, ends, stride):
     """The items of `text` (joined by ", ", item k ending at ends[k]) each at the start of a row of
     `stride` bytes, and their lengths."""
-    table = np.zeros((len(ends), stride), dtype=np.uint8)
+    table = np.empty((len(ends), stride), dtype=np.uint8)     # a slot's tail is copied, then written over
     lengths = np.empty(len(ends), dtype=np.int64)
     a = 0
     for k in range(len(ends)):

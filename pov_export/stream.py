@@ -14,8 +14,9 @@ import queue
 import threading
 from collections.abc import Iterable
 
-#: Pieces formatted ahead of the writer, at most (a few chunks of mesh rows: memory stays flat).
-DEPTH = 4
+#: Pieces formatted ahead of the writer, at most: chunks of mesh rows are up to about 4 MB, so the
+#: formatting goes on while the writer waits for a flush (memory stays bounded, at about 64 MB).
+DEPTH = 16
 #: Bytes written between two flushes to disk.
 FLUSH_BYTES = 64 << 20
 
