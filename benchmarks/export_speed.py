@@ -8,7 +8,9 @@ with per-corner normals and uvs, as a USD Mesh with faceVarying normals and st b
 float32 widened to float64 as USD's point3f/normal3f/texCoord2f give them. The timed part is what
 `whitted export` does after loading: `export_warnings`, then `write_sdl` (streamed into a temporary
 file, fsynced, renamed). Every run writes a new file (the last one deleted and the page cache
-synced first, untimed), as an export to a new path does. Prints the machine, the load average
+synced first, untimed), as an export to a new path does; --dir /dev/shm times it without the
+disk (fsync on a shared virtual disk of ~180 MB/s can take longer than the formatting). Prints the
+machine, the load average
 (the machine may be shared: figures taken at a load above its cores are pessimistic) and, per
 mesh, the median over the repeats.
 """
@@ -111,11 +113,14 @@ def main() -> int:
     ap.add_argument("--triangles", type=int, nargs="+", default=[200_000, 2_000_000])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--kinds", nargs="+", choices=sorted(KINDS), default=["per-corner", "faceted"])
+    ap.add_argument("--dir", default=None, help="where the SDL is written (default: the system's temporary "
+                    "directory); /dev/shm (memory) leaves the disk, whose fsync may dominate, out")
     a = ap.parse_args()
     from pov_export import meshes
     print(f"machine: {machine()}")
     print(f"load average at the start: {os.getloadavg()[0]:.1f}")
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory(dir=a.dir) as tmp:
+        print(f"SDL written under {Path(tmp).parent}")
         print(f"start of the compiled path (pov_export.rowtext, for {meshes.COMPILED_FROM:,} mesh rows and "
               f"more): {warm_up(Path(tmp)):.2f} s of CPU, once a process, not in the figures below\n")
         print("| mesh | triangles | SDL | export_warnings | write_sdl | total | M triangles/s | MB/s | CPU | load |\n"
