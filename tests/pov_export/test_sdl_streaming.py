@@ -105,6 +105,12 @@ def _big_mesh_scene(triangles: int):
 
 
 @FORMATTERS
+def test_empty_arrays_write_nothing(fmt):
+    assert fmt.vector_rows(np.zeros((0, 3))) == b"" == fmt.index_rows(np.zeros((0, 3), dtype=int))
+    assert fmt.index_rows(np.zeros((0, 3), dtype=int), np.zeros(0, dtype=int)) == b""
+
+
+@FORMATTERS
 def test_numbers_in_every_notation_orjson_and_repr_write_differently(fmt):
     """Exponents of one, two and three digits, both signs, negative values, an integral value with and
     without its zeros, next to positional ones: `pov_export.rowtext` rewrites each as num does."""
@@ -120,6 +126,8 @@ def test_corners_that_agree_with_their_points_first_corner_share_its_row():
     rows, order = rowtext.distinct_corner_rows(values, np.array([0, 1, 2, 0, 2, 3]))
     assert rows.tolist() == [0, 1, 2, 4, 5] and order.tolist() == [0, 1, 2, 0, 3, 4]
     assert np.array_equal(values[rows][order], values)
+    assert rowtext.vector_items(values[rows]).rows(order, 4).decode() == one_by_one(values)
+    assert rowtext.vector_items(np.zeros((0, 2))).rows(np.zeros(0, dtype=np.int64), 4) == b""
 
 
 @pytest.mark.parametrize("text", ["0.1", "-0.25", "0.00012", "1.2e-4", "1.5e-1", "12.5e-1", "0.000015", "1.5e-7",
