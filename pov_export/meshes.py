@@ -60,7 +60,7 @@ def _corner_vector_block(keyword: str, values: np.ndarray, corner_points: np.nda
     """`_vector_block` of per-corner values by `rowtext`, each distinct value of a point formatted
     once (`rowtext.distinct_corner_rows`)."""
     rows, order = rowtext.distinct_corner_rows(values, corner_points)
-    items = rowtext.vector_items(values[rows])
+    items = rowtext.Items(values[rows])
     yield from _block(keyword, len(values), (items.rows(order[k:k + CHUNK], _PER_LINE)
                                              for k in range(0, len(values), CHUNK)))
 

@@ -24,6 +24,8 @@ from tracer.vec import JIT
 #: Longest text of one item's number and separators: a 17-digit float in scientific notation
 #: (``-1.2345678901234567e-308``, 24) plus ``,\n    `` (6), ``<``, and ``>, `` of a tagged face (3).
 ITEM_BOUND = 34
+#: Items formatted at a time into an `Items` table.
+TABLE_CHUNK = 1 << 16
 
 _COMMA, _POINT, _MINUS, _PLUS, _ZERO = 44, 46, 45, 43, 48
 _ROW_BREAK = np.frombuffer(ROW_SEP, dtype=np.uint8)
@@ -182,18 +184,15 @@ def _rows(src, width, per_line, tagged, integers, out, ends):
 
 
 @njit(**JIT)
-def _slots(text, ends, stride):
-    """The items of `text` (joined by ", ", item k ending at ends[k]) each at the start of a row of
-    `stride` bytes, and their lengths."""
-    table = np.empty((len(ends), stride), dtype=np.uint8)     # a slot's tail is copied, then written over
-    lengths = np.empty(len(ends), dtype=np.int64)
+def _slots(text, ends, table, lengths):
+    """Copy the items of `text` (joined by ", ", item k ending at ends[k]) each to the start of its row
+    of `table`, its length to `lengths`."""
     a = 0
     for k in range(len(ends)):
         lengths[k] = ends[k] - a
         for i in range(lengths[k]):
             table[k, i] = text[a + i]
         a = ends[k] + 2
-    return table, lengths
 
 
 @njit(**JIT)
@@ -236,13 +235,6 @@ def index_rows(triples, tags=None, per_line: int = 4) -> bytes:
     return out[:n].tobytes()
 
 
-def vector_items(vectors) -> "Items":
-    """(N, d) floats formatted once, each as `pov_export.literals.vec` writes it, to be written as
-    rows in any order (`Items.rows`)."""
-    v = _floats(vectors)
-    return Items(_json(v), len(v), v.shape[1] if v.ndim == 2 else 0)
-
-
 def distinct_corner_rows(values: np.ndarray, corner_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(rows, order) with values[rows][order] == values: per-corner values (3T, d) with each point's
     corners that agree with its first corner (a smooth normal, a uv away from seams) sharing that
@@ -274,7 +266,7 @@ def _distinct(values, corner_points, first, order):
         rows[count] = c
         order[c] = count
         count += 1
-    return rows[:count]
+    return rows[:count].copy()                           # not a view holding every corner's slot
 
 
 def _floats(vectors) -> np.ndarray:
@@ -299,14 +291,25 @@ def _text(json: bytes, count: int, width: int, per_line: int, tagged: bool, inte
 
 
 class Items:
-    """The items of orjson's `json` of `count` * `width` floats, formatted once, to be written in any
-    order and any number of times (`rows`): each of a mesh's distinct corner values is formatted once,
-    however many corners it has."""
+    """(N, d) floats formatted once, each as `pov_export.literals.vec` writes it, to be written as rows
+    in any order and any number of times (`rows`): a mesh's distinct corner values, however many
+    corners each has. Each item sits in a slot of the longest item's size (rounded up to 8 bytes),
+    formatted TABLE_CHUNK items at a time, so only the slots and the items' text are held at once."""
 
-    def __init__(self, json: bytes, count: int, width: int):
-        text, _, ends = _text(json, count, width, count + 1, False, False)
-        longest = int(np.max(np.diff(ends, prepend=-2))) - 2 if count else 0
-        self.table, self.lengths = _slots(text, ends, -(-longest // 8) * 8)
+    def __init__(self, vectors):
+        v = _floats(vectors)
+        width = v.shape[1] if v.ndim == 2 else 0
+        pieces = []
+        for k in range(0, len(v), TABLE_CHUNK):
+            chunk = v[k:k + TABLE_CHUNK]
+            out, n, ends = _text(_json(chunk), len(chunk), width, len(chunk) + 1, False, False)
+            pieces.append((out[:n].copy(), ends))
+        longest = max((int(np.max(np.diff(ends, prepend=-2))) - 2 for _, ends in pieces), default=0)
+        # a slot's unused tail is copied with its item, then written over: no need to clear it
+        self.table = np.empty((len(v), -(-longest // 8) * 8), dtype=np.uint8)
+        self.lengths = np.empty(len(v), dtype=np.int64)
+        for k, (text, ends) in zip(range(0, len(v), TABLE_CHUNK), pieces):
+            _slots(text, ends, self.table[k:k + len(ends)], self.lengths[k:k + len(ends)])
 
     def rows(self, order: np.ndarray, per_line: int) -> bytes:
         """Items order[0], order[1]... as `vector_rows` writes rows."""

@@ -126,8 +126,8 @@ def test_corners_that_agree_with_their_points_first_corner_share_its_row():
     rows, order = rowtext.distinct_corner_rows(values, np.array([0, 1, 2, 0, 2, 3]))
     assert rows.tolist() == [0, 1, 2, 4, 5] and order.tolist() == [0, 1, 2, 0, 3, 4]
     assert np.array_equal(values[rows][order], values)
-    assert rowtext.vector_items(values[rows]).rows(order, 4).decode() == one_by_one(values)
-    assert rowtext.vector_items(np.zeros((0, 2))).rows(np.zeros(0, dtype=np.int64), 4) == b""
+    assert rowtext.Items(values[rows]).rows(order, 4).decode() == one_by_one(values)
+    assert rowtext.Items(np.zeros((0, 2))).rows(np.zeros(0, dtype=np.int64), 4) == b""
 
 
 @pytest.mark.parametrize("text", ["0.1", "-0.25", "0.00012", "1.2e-4", "1.5e-1", "12.5e-1", "0.000015", "1.5e-7",
