@@ -3,7 +3,8 @@
 Floats are written with Python's shortest round-trip repr, so POV-Ray (which
 parses numbers as C doubles) reads back exactly the float64 the tracer uses;
 the same scene always gives the same bytes. Mesh-sized arrays go through
-`vector_rows`/`index_rows`, which write the same text a whole array at a time.
+`vector_rows`/`index_rows`, which write the same text a whole array at a time
+(a few bytes passes; `pov_export.rowtext` has a compiled twin for very large meshes).
 
 POV-Ray keeps colours in single precision (measured on 3.7.0.10: a light of ``rgb 1e39``
 renders infinite whatever it lights, ``rgb 1e37`` does not), so `emitted` refuses a
@@ -78,7 +79,8 @@ def emitted(c, what: str, file: str = "") -> str:
     return rgb(c)
 
 
-def _require_finite(values: np.ndarray) -> None:
+def require_finite(values: np.ndarray) -> None:
+    """ValueError naming the first non-finite value, as `num` refuses it."""
     bad = ~np.isfinite(values)
     if np.any(bad):
         raise ValueError(f"cannot write a non-finite number to SDL: {float(values[bad].flat[0])}")
@@ -110,7 +112,7 @@ def vector_rows(vectors, per_line: int = 4) -> bytes:
     values lose orjson's ``.0`` (or, when they are few, are written by `num` as well); -0 is written
     as 0, as `num` does."""
     v = np.asarray(vectors, dtype=np.float64)
-    _require_finite(v)
+    require_finite(v)
     v = v + 0.0                                   # -0.0 + 0.0 is +0.0: `num` writes both as 0
     small = (v != 0.0) & (np.abs(v) < _REPR_BELOW)
     integral = v == np.trunc(v)                   # orjson writes these "3.0", num "3"

@@ -61,14 +61,18 @@ def perfect_square(text) -> int:
     return n
 
 
+def level(text, maximum: int, what: str, why: str) -> int:
+    """An integer in [0, maximum]; the message names `what` and says `why` the bound is there."""
+    n = non_negative_int(text)
+    if n > maximum:
+        raise argparse.ArgumentTypeError(f"{what} must be in [0, {maximum}] ({why}), got {n}")
+    return n
+
+
 def subdiv_level(text) -> int:
     """Subdivision refinement level: 0 (the cage) to usd_io.subdiv_level.MAX_LEVEL."""
     from usd_io.subdiv_level import MAX_LEVEL
-    n = non_negative_int(text)
-    if n > MAX_LEVEL:
-        raise argparse.ArgumentTypeError(f"subdivision level must be in [0, {MAX_LEVEL}] (each level makes four "
-                                         f"times the faces), got {n}")
-    return n
+    return level(text, MAX_LEVEL, "subdivision level", "each level makes four times the faces")
 
 
 def spectral_samples(text) -> int:
@@ -94,8 +98,4 @@ def aa_threshold(text) -> float:
 def aa_depth(text) -> int:
     """Adaptive anti-aliasing depth: 0 (pixel corners only) to tracer.scene.MAX_AA_DEPTH splits."""
     from tracer.scene import MAX_AA_DEPTH
-    n = non_negative_int(text)
-    if n > MAX_AA_DEPTH:
-        raise argparse.ArgumentTypeError(f"the adaptive depth must be in [0, {MAX_AA_DEPTH}] (each level can "
-                                         f"take four times the samples), got {n}")
-    return n
+    return level(text, MAX_AA_DEPTH, "the adaptive depth", "each level can take four times the samples")

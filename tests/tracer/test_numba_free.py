@@ -17,6 +17,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 #: The only modules of ours that may import the numba package (see the module docstring).
 _NUMBA_IMPORTERS = ("tracer/__init__.py", "tracer/colour_science.py")
+#: Compiled on demand: `pov_export.meshes` imports it inside the function that writes the rows of a
+#: scene of millions of mesh rows (`pov_export.meshes.COMPILED_FROM`), never at module level; the probe
+#: leaves it out of the walk and checks that nothing else loaded it.
+_ON_DEMAND = ("pov_export.rowtext",)
 
 #: Run in a fresh interpreter: imports every module of the two packages, then reports (as JSON) the
 #: `tracer` modules loaded, which of them compile Numba code (an @njit in the source, or a numba object
@@ -26,6 +30,7 @@ import importlib, json, pkgutil, sys, traceback
 from pathlib import Path
 
 root = Path(sys.argv[1]).resolve()
+ON_DEMAND = json.loads(sys.argv[2])
 first_numba = []
 
 class Watch:
@@ -44,6 +49,8 @@ for package in ("usd_io", "pov_export"):
     pkg = importlib.import_module(package)
     loaded.append(package)
     for info in pkgutil.walk_packages(pkg.__path__, package + "."):
+        if info.name in ON_DEMAND:
+            continue
         importlib.import_module(info.name)
         loaded.append(info.name)
 
@@ -65,14 +72,15 @@ for name in tracer_modules:
     if why:
         offenders[name] = why
 print(json.dumps({"loaded": loaded, "tracer": tracer_modules, "offenders": offenders,
-                  "first_numba": first_numba[0] if first_numba else None}))
+                  "first_numba": first_numba[0] if first_numba else None,
+                  "on_demand_loaded": [n for n in ON_DEMAND if n in sys.modules]}))
 '''
 
 
 def _probe() -> dict:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    run = subprocess.run([sys.executable, "-c", _PROBE, str(ROOT)], capture_output=True, text=True, env=env,
-                         cwd=ROOT, timeout=600)
+    run = subprocess.run([sys.executable, "-c", _PROBE, str(ROOT), json.dumps(_ON_DEMAND)], capture_output=True,
+                         text=True, env=env, cwd=ROOT, timeout=600)
     assert run.returncode == 0, run.stderr
     return json.loads(run.stdout.strip().splitlines()[-1])
 
@@ -82,6 +90,7 @@ def test_usd_io_and_pov_export_load_no_numba_module_of_ours():
     assert "usd_io.geometry" in report["loaded"] and "pov_export.sdl" in report["loaded"]
     assert "tracer.scene" in report["tracer"]          # the probe sees the tracer modules they do load
     assert report["offenders"] == {}, f"modules with Numba code imported by usd_io/pov_export: {report['offenders']}"
+    assert report["on_demand_loaded"] == [], f"loaded at import time: {report['on_demand_loaded']}"
     first = report["first_numba"]
     assert first is None or first.split(":")[0] in _NUMBA_IMPORTERS, (
         f"numba first imported from {first}, not by {' or '.join(_NUMBA_IMPORTERS)}")
@@ -92,7 +101,7 @@ def test_the_probe_finds_a_numba_module():
     probe = _PROBE.replace('for package in ("usd_io", "pov_export"):',
                            'importlib.import_module("tracer.textures")\nfor package in ():')
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    run = subprocess.run([sys.executable, "-c", probe, str(ROOT)], capture_output=True, text=True, env=env,
+    run = subprocess.run([sys.executable, "-c", probe, str(ROOT), "[]"], capture_output=True, text=True, env=env,
                          cwd=ROOT, timeout=600)
     assert run.returncode == 0, run.stderr
     offenders = json.loads(run.stdout.strip().splitlines()[-1])["offenders"]
