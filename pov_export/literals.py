@@ -142,8 +142,8 @@ def index_rows(triples, tags=None, per_line: int = 4) -> bytes:
     ``<a, b, c>, k`` (a mesh2 face with its texture index), or with `tags` (T, 3) ``<a, b, c>, k0, k1, k2``
     (a face whose three corners' textures POV-Ray interpolates)."""
     t = np.asarray(triples, dtype=np.int64)
-    if tags is None:
-        return _rows(t, per_line)
+    if tags is None or len(t) == 0:
+        return _rows(t.reshape(-1, 3), per_line)
     tags = np.asarray(tags, dtype=np.int64).reshape(len(t), -1)
     flat = np.column_stack([t, tags]).ravel().tolist()
     n = len(t)
