@@ -83,8 +83,9 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
 
     `threads` worker threads (default: Numba's thread count, which `--threads` sets) each take the
     next batch of tiles until none is left (dynamic scheduling: an uneven image keeps every thread
-    busy to the end); a batch is sized from the tiles done so far to take about BATCH_SECONDS.
-    The calling thread only watches: it asks `cancelled` (None, or a callable) every WATCH_SECONDS
+    busy to the end); a batch is sized from the tiles done so far to take about BATCH_SECONDS, and
+    to at most a 1 / (GUIDED_SHARE threads) share of the tiles left (guided self-scheduling), so the
+    last batches are small and the threads finish together. The calling thread only watches: it asks `cancelled` (None, or a callable) every WATCH_SECONDS
     and, when it says True or when the calling thread is interrupted (Ctrl-C, or SIGTERM turned into
     KeyboardInterrupt), raises the kernel's stop flag, which every worker reads before each pixel:
     the render stops within about a pixel's time, whatever its size (`Cancelled`, or the interrupt
@@ -107,6 +108,10 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
                 return None
             per_tile = state["busy"] / state["done"] if state["done"] else None
             batch = 1 if per_tile is None else int(min(max(BATCH_SECONDS / max(per_tile, 1e-9), 1), 4096))
+            # guided: never more than a share of what is left, so that the last batches are small and
+            # the threads finish together (tiles differ in cost: a batch sized by the first, cheap
+            # tiles of a sky took the whole frame on one thread while the other waited)
+            batch = max(1, min(batch, (n_tiles - state["next"]) // (GUIDED_SHARE * threads)))
             t0 = state["next"]
             state["next"] = min(t0 + batch, n_tiles)
             return t0, state["next"]
@@ -167,6 +172,8 @@ WATCH_SECONDS = 0.05
 
 #: Wall time a batch of tiles aims at: about the longest a cancelled render keeps running.
 BATCH_SECONDS = 0.05
+#: A batch takes at most 1 / (GUIDED_SHARE * threads) of the tiles left (guided self-scheduling).
+GUIDED_SHARE = 2
 
 
 class Cancelled(Exception):
