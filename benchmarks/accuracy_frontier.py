@@ -52,7 +52,7 @@ def main() -> int:
     a = ap.parse_args()
 
     from ci.accuracy import run
-    from ci.accuracy_report import reach_table, target_line, to_markdown, write_plots, write_report
+    from ci.accuracy_report import target_line, to_markdown, write_plots, write_report
     out = Path(a.out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     data = out / "accuracy_data"
@@ -81,7 +81,6 @@ def main() -> int:
         doc = result.as_dict()
         print(to_markdown(doc, image=f"figures/accuracy_{name}.png", heading=2))
         print(target_line(doc["target"]))
-        print(reach_table(doc))
         print(f"{name}: {time.perf_counter() - t0:.0f} s, load average at the end "
               f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}\n", flush=True)
     return 0
