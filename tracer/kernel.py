@@ -45,7 +45,7 @@ from tracer.fog import fog_segment
 from tracer.pack import MAX_MEDIA
 from tracer.raystack import (C_BAD_RAY, C_CAMERA, C_ENERGY_GAIN, C_MEDIA_OVERFLOW, C_NONFINITE,  # noqa: F401
                              C_SECONDARY, C_SHADOW, N_COUNTERS, R_D, R_DEPTH, R_NMED, R_O, R_TAG, R_W, R_WAVE,
-                             S_MDISP, S_MEDIA, S_MIOR, new_ray_stack, pop_media, push)
+                             S_MDISP, S_MEDIA, S_MIOR, light_grid_side, new_ray_stack, pop_media, push)
 from tracer.records import kernel_records
 from tracer.scene import MAX_AA_DEPTH
 from tracer.scatter import KIND_CAMERA, KIND_REFLECT, KIND_TIR, KIND_TRANSMIT, scatter  # noqa: F401
@@ -185,12 +185,9 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
     n_split = 0
     if spectral is not None:
         n_split = spectral.weights.shape[0]
-    n_grid = 0
-    if soft_shadows is not None:
-        for li in range(soft_shadows.n.shape[0]):
-            n_grid = max(n_grid, soft_shadows.n[li])
     tiles_x = -(-width // TILE)
-    st_owner = new_ray_stack(max_depth, n_split, n_grid)   # this call's scratch, alive for its whole loop
+    # this call's scratch, alive for its whole loop
+    st_owner = new_ray_stack(max_depth, n_split, light_grid_side(soft_shadows))
     st = borrowed(st_owner)
     n_lat = 2
     if aa is not None:
@@ -217,18 +214,17 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
                                  soft_shadows, spectral, aa, width, height, max_depth, tx * TILE, row0 + ty * TILE,
                                  x_end, y_end, image, split, st, cnt, corners, buf, quads, stop, colours):
                 return
-            for c in range(N_COUNTERS):
-                counters[k, c] = cnt[c]
-            continue
-        for y in range(row0 + ty * TILE, y_end):
-            for x in range(tx * TILE, x_end):
-                if stop[0] != 0:
-                    return
-                r, g, b = render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
-                                       soft_shadows, spectral, width, height, n_sub, max_depth, x, y, st, cnt, colours)
-                image[y, x, 0] = r
-                image[y, x, 1] = g
-                image[y, x, 2] = b
+        else:
+            for y in range(row0 + ty * TILE, y_end):
+                for x in range(tx * TILE, x_end):
+                    if stop[0] != 0:
+                        return
+                    r, g, b = render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
+                                           soft_shadows, spectral, width, height, n_sub, max_depth, x, y, st, cnt,
+                                           colours)
+                    image[y, x, 0] = r
+                    image[y, x, 1] = g
+                    image[y, x, 2] = b
         for c in range(N_COUNTERS):
             counters[k, c] = cnt[c]
     keep_alive(st_owner, cnt_owner)    # Numba frees an array after its last use: the owners outlive their copies
@@ -422,8 +418,7 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     o = np.asarray(origin, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
-    n_grid = 0 if soft_shadows is None else int(np.max(soft_shadows.n, initial=0))
-    st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0], n_grid)
+    st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0], light_grid_side(soft_shadows))
     R = kernel_records(P)
     rgb = trace_sample(R.geometry, R.mats, R.lights, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters,
                        True, True, fog, env, textures, soft_shadows, spectral, cm, 0, log, colours)

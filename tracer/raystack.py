@@ -46,6 +46,17 @@ def new_ray_stack(max_depth, n_split=0, n_grid=0):
     return rays, scratch, new_traversal_stack(), lgrid
 
 
+@njit(**JIT)
+def light_grid_side(soft_shadows):
+    """The largest area-light grid side N the lights are sampled on (0 without soft shadows): what
+    `new_ray_stack`'s light-grid scratch must hold."""
+    n = 0
+    if soft_shadows is not None:
+        for li in range(soft_shadows.n.shape[0]):
+            n = max(n, soft_shadows.n[li])
+    return n
+
+
 @njit(inline="always", **JIT)
 def push(rays, sp, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, scratch, row, nmed, tag, wave, disp_row, counters):
     """Push a ray whose media are scratch rows (row, row + 1)[:nmed] and, with disp_row >= 0, their
