@@ -37,8 +37,8 @@ from tracer.borrow import borrowed, f32_bits, keep_alive
 from tracer.bvh import slab_axis
 from tracer.columns import M_OPACITY, M_TRANSPARENT
 from tracer.cutouts import CutOuts, cut_out, cut_record
-from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, ray_point, ray_shear,
-                              shape_surface, watertight)
+from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, point_on_ray, ray_shear,
+                              shape_surface, watertight_bounded)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
 from tracer.vec import JIT, normalize3
 
@@ -146,8 +146,9 @@ def xform_row(m, k, c, x, y, z, w):
 
 @njit(inline="always", **JIT)
 def hit_triangle_row(v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tmax):
-    """`tracer.intersect.watertight` on row `tri` of v (T, 9): (t, b1, b2), t = INF for a miss."""
-    return watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[tri, 0], v[tri, 1], v[tri, 2], v[tri, 3], v[tri, 4],
+    """`tracer.intersect.watertight_bounded` on row `tri` of v (T, 9): (t, b1, b2, delta_t), t = INF
+    for a miss (callers that need no bound drop delta_t, and the compiler with it)."""
+    return watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[tri, 0], v[tri, 1], v[tri, 2], v[tri, 3], v[tri, 4],
                       v[tri, 5], v[tri, 6], v[tri, 7], v[tri, 8], tmin, tmax)
 
 
@@ -203,39 +204,42 @@ def _descend(nodes, stack, sp, base, left, ox, oy, oz, ix, iy, iz, tbest):
 
 @njit(**JIT)
 def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
-    """Closest triangle under BLAS node `root` for an object-space ray: (t, triangle, b1, b2), the hits
-    `cut` cuts out skipped (`tracer.cutouts.cut_record`: None without cut-outs). Near child first;
-    uses stack rows [STACK, 2 STACK)."""
+    """Closest triangle under BLAS node `root` for an object-space ray: (t, triangle, b1, b2, delta_t),
+    delta_t the test's bound on the error of t (`tracer.intersect.watertight_bounded`; `surface`
+    places the hit with it), the hits `cut` cuts out skipped (`tracer.cutouts.cut_record`: None
+    without cut-outs). Near child first; uses stack rows [STACK, 2 STACK)."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     best = -1
     bu = 0.0
     bv = 0.0
+    bdt = INF
     node = root
     if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, tbest) == INF:
-        return tbest, -1, 0.0, 0.0
+        return tbest, -1, 0.0, 0.0, INF
     sp = STACK
     while node >= 0:
         cnt = nodes[node, 7]
         if cnt > 0:
             first = nodes[node, 6]
             for tri in range(first, first + cnt):
-                t, b1, b2 = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tbest)
+                t, b1, b2, dt = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tbest)
                 if t < tbest and not cut_out(cut, tri, b1, b2):
                     tbest = t
                     best = tri
                     bu = b1
                     bv = b2
+                    bdt = dt
             node, sp = _pop(stack, sp, STACK, tbest)
             continue
         node, sp = _descend(nodes, stack, sp, STACK, nodes[node, 6], ox, oy, oz, ix, iy, iz, tbest)
-    return tbest, best, bu, bv
+    return tbest, best, bu, bv, bdt
 
 
 @njit(**JIT)
 def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
-    """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2);
-    object -1 = miss. Mesh instances move the ray into object space (unnormalised direction, so t
+    """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2, delta_t);
+    object -1 = miss; delta_t bounds the error of a triangle hit's t (INF for an analytic shape). Mesh instances move the ray into object space (unnormalised direction, so t
     is shared) and walk their prototype's BLAS. `stack`: `new_traversal_stack()` scratch."""
     nodes, order, inst = G.nodes, G.order, G.inst
     best_t = tmax
@@ -243,8 +247,9 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
     best_part = -1
     bu = 0.0
     bv = 0.0
+    bdt = INF
     if inst.shape[0] == 0:
-        return INF, -1, -1, 0.0, 0.0
+        return INF, -1, -1, 0.0, 0.0, INF
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     node = 0
     if node_entry(nodes, 0, ox, oy, oz, ix, iy, iz, best_t) == INF:
@@ -260,20 +265,20 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
                 ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
                 kind = int(inst[obj, I_KIND])
                 if kind == MESH_OBJECT:
-                    t, tri, b1, b2 = blas_closest(nodes, G.tri_v, cut_record(G), int(inst[obj, I_ROOT]), lox,
-                                                  loy, loz, ldx, ldy, ldz, tmin, best_t, stack)
+                    t, tri, b1, b2, dt = blas_closest(nodes, G.tri_v, cut_record(G), int(inst[obj, I_ROOT]), lox,
+                                                      loy, loz, ldx, ldy, ldz, tmin, best_t, stack)
                     if tri >= 0 and t < best_t:
-                        best_t, best_obj, best_part, bu, bv = t, obj, tri, b1, b2
+                        best_t, best_obj, best_part, bu, bv, bdt = t, obj, tri, b1, b2, dt
                 else:
                     t, part = hit_shape_row(kind, inst, obj, lox, loy, loz, ldx, ldy, ldz, tmin, best_t)
                     if t < best_t:
-                        best_t, best_obj, best_part = t, obj, part
+                        best_t, best_obj, best_part, bdt = t, obj, part, INF
             node, sp = _pop(stack, sp, 0, best_t)
             continue
         node, sp = _descend(nodes, stack, sp, 0, nodes[node, 6], ox, oy, oz, ix, iy, iz, best_t)
     if best_obj < 0:
-        return INF, -1, -1, 0.0, 0.0
-    return best_t, best_obj, best_part, bu, bv
+        return INF, -1, -1, 0.0, 0.0, INF
+    return best_t, best_obj, best_part, bu, bv, bdt
 
 
 # -- shadow rays: any hit --------------------------------------------------------------------------
@@ -317,7 +322,7 @@ def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax
             return seen
         first = nodes[node, 6]
         for tri in range(first, first + nodes[node, 7]):
-            t, b1, b2 = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, 0.0, tmax)
+            t, b1, b2, _ = hit_triangle_row(tri_v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, 0.0, tmax)
             if t < INF and not cut_out(cut, tri, b1, b2):
                 if not _transparent(mats, int(tri_s[tri, T_MAT])):
                     return 2
@@ -368,10 +373,10 @@ def shadow_transmittance(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
         return 0.0
     trans = 1.0
     for _ in range(MAX_SHADOW_CROSSINGS):
-        t, obj, part, b1, b2 = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, tmax, stack)
+        t, obj, part, b1, b2, dt = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, tmax, stack)
         if obj < 0:
             return trans
-        px, py, pz, gx, gy, gz, _, _, _, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
+        px, py, pz, gx, gy, gz, _, _, _, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt)
         trans *= 1.0 - mats[mat, M_OPACITY]
         if trans <= 0.0:
             return 0.0
@@ -411,15 +416,15 @@ def world_error(inst, obj, ex, ey, ez):
 
 
 @njit(**JIT)
-def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
+def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
     """World hit point, unit geometric normal, unit shading normal (both outward, unflipped),
     the material index and the point's rounding-error scale.
 
     The point is computed on the surface, so its error is relative to the magnitudes it is computed
     from, then through the transform (`world_error`): |p| in object space for analytic shapes
     (reprojected). A triangle's point is the barycentric one, whose error scale is the triangle's
-    largest vertex coordinates, or o + t d, whose scale is the ray's (`tracer.intersect.ray_point`),
-    whichever is smaller: on a triangle far larger than the part that is hit the barycentric point
+    largest vertex coordinates, or o + t d, whose scale is the ray's and t's bound dt, which the
+    traversal returned with the hit (`tracer.intersect.point_on_ray`), whichever is smaller: on a triangle far larger than the part that is hit the barycentric point
     is off by ulps of its vertices, and the image, the offsets and the shadows would change with the
     triangle's size (docs/robustness.md, "Hit points on big triangles").
     """
@@ -446,8 +451,7 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
         err = world_error(inst, obj, max(abs(v[part, 0]), abs(v[part, 3]), abs(v[part, 6])),
                           max(abs(v[part, 1]), abs(v[part, 4]), abs(v[part, 7])),
                           max(abs(v[part, 2]), abs(v[part, 5]), abs(v[part, 8])))
-        rx, ry, rz, ex, ey, ez = ray_point(lox, loy, loz, ldx, ldy, ldz, t, v[part, 0], v[part, 1], v[part, 2],
-                                           v[part, 3], v[part, 4], v[part, 5], v[part, 6], v[part, 7], v[part, 8])
+        rx, ry, rz, ex, ey, ez = point_on_ray(lox, loy, loz, ldx, ldy, ldz, t, dt)
         err_ray = world_error(inst, obj, ex, ey, ez)
         if ex + ey + ez < INF and err_ray < err:     # never for a NaN or infinite bound
             px, py, pz, err = rx, ry, rz, err_ray
@@ -472,8 +476,8 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t):
 
 @njit(**JIT)
 def closest_hits(G, origins, directions, tmin, tmax):
-    """`closest_hit` for many rays (N, 3): arrays t, object, part, b1, b2 (N,) (tests, benchmarks,
-    pack-time queries: the kernel's own arithmetic)."""
+    """`closest_hit` for many rays (N, 3): arrays t, object, part, b1, b2, delta_t (N,) (tests,
+    benchmarks, pack-time queries: the kernel's own arithmetic)."""
     G = borrowed(G)
     n = origins.shape[0]
     ts = np.empty(n)
@@ -481,15 +485,16 @@ def closest_hits(G, origins, directions, tmin, tmax):
     parts = np.empty(n, dtype=np.int64)
     b1s = np.empty(n)
     b2s = np.empty(n)
+    dts = np.empty(n)
     stack_owner = new_traversal_stack()
     stack = borrowed(stack_owner)
     for i in range(n):
-        t, obj, part, b1, b2 = closest_hit(G, origins[i, 0], origins[i, 1], origins[i, 2],
-                                           directions[i, 0], directions[i, 1], directions[i, 2],
-                                           tmin, tmax, stack)
-        ts[i], objs[i], parts[i], b1s[i], b2s[i] = t, obj, part, b1, b2
+        t, obj, part, b1, b2, dt = closest_hit(G, origins[i, 0], origins[i, 1], origins[i, 2],
+                                               directions[i, 0], directions[i, 1], directions[i, 2],
+                                               tmin, tmax, stack)
+        ts[i], objs[i], parts[i], b1s[i], b2s[i], dts[i] = t, obj, part, b1, b2, dt
     keep_alive(stack_owner, stack_owner)
-    return ts, objs, parts, b1s, b2s
+    return ts, objs, parts, b1s, b2s, dts
 
 
 @njit(**JIT)

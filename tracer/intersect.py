@@ -9,7 +9,7 @@ q-form roots for spheres; the same stable forms for the cylinder side; the
 Woop-Benthin-Wald watertight test for triangles; inclusive slab tests for boxes.
 Hit points on analytic shapes are reprojected onto the surface (not o + t*d) so the error bound the
 spawned-ray offset assumes holds; on a triangle the point is either the barycentric one or o + t d
-(`ray_point`), whichever has the smaller error bound (`tracer.accel.surface`). Every routine returns `INF` for a miss and
+(`point_on_ray`), whichever has the smaller error bound (`tracer.accel.surface`). Every routine returns `INF` for a miss and
 never divides by zero or takes the root of a negative number.
 
 Each `hit_*` returns (t, part): part tells `surface` which face, cap or side was hit.
@@ -327,7 +327,7 @@ def watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p
     triangles carry an absolute error proportional to their extent; without the bound a ray spawned
     off a needle triangle 1e7 long re-hit it at t = 1e-3). The bound grows with the vertices' distance
     from the ray's origin *along* the ray and with how thin the triangle is, not with its size across
-    the ray, so `ray_point` can place a hit on a huge triangle from it (docs/robustness.md).
+    the ray, so `point_on_ray` can place a hit on a huge triangle from it (docs/robustness.md).
     """
     okx, oky, okz = component(ox, oy, oz, kx), component(ox, oy, oz, ky), component(ox, oy, oz, kz)
     a0 = component(p0x, p0y, p0z, kx) - okx
@@ -372,20 +372,17 @@ def watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p
     return t, w1 / det, w2 / det, delta_t
 
 
-@njit(**JIT)
-def ray_point(ox, oy, oz, dx, dy, dz, t, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z):
-    """The hit o + t d of the ray on triangle p0 p1 p2, and its error scale (ex, ey, ez): the point is
-    within GAMMA4 * e of the exact hit, per axis (gamma(2) (|o| + |t d|) for the sum, |d| delta_t for t;
-    `watertight_bounded`). The scale follows the ray, not the vertices: on a triangle far larger than
-    the distance to its hit, it is far smaller than the barycentric point's. e = INF if the test
-    does not find the hit again (it always should: the same arithmetic on the same ray).
-    """
-    kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
-    th, _, _, dt = watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
-                                      p2x, p2y, p2z, -INF, INF)
+@njit(inline="always", **JIT)
+def point_on_ray(ox, oy, oz, dx, dy, dz, t, delta_t):
+    """The hit o + t d and its error scale (ex, ey, ez): the point is within GAMMA4 * e of the exact
+    hit, per axis (gamma(2) (|o| + |t d|) for the sum, |d| delta_t for t, delta_t the bound
+    `watertight_bounded` returned with t). The scale follows the ray, not the vertices: on a
+    triangle far larger than the distance to its hit, it is far smaller than the barycentric
+    point's. e = INF for delta_t = INF (no bound known)."""
     px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
-    if th == INF:
+    if delta_t == INF:
         return px, py, pz, INF, INF, INF
-    k = dt / GAMMA4
+    k = delta_t / GAMMA4
     return (px, py, pz, abs(ox) + abs(t * dx) + abs(dx) * k, abs(oy) + abs(t * dy) + abs(dy) * k,
             abs(oz) + abs(t * dz) + abs(dz) * k)
+

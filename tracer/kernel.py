@@ -98,7 +98,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
         tag = int(rays[sp, R_TAG])
         wave = int(rays[sp, R_WAVE])
         nmed = pop_media(rays, sp, scratch, spectral is not None)
-        t, obj, part, b1, b2 = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
+        t, obj, part, b1, b2, dt = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
         row = -1
         if log is not None and n_log < log.shape[0]:
             row = n_log
@@ -114,7 +114,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
                 rg += wg * eg
                 rb += wb * eb
             continue
-        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t)
+        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt)
         entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
         # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
         # interpolated normal itself, so a smooth normal can disagree with the geometric side)

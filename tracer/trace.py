@@ -18,14 +18,15 @@ from tracer.vec import JIT, xform_dir, xform_point
 
 def closest_hits(P, origins, directions, tmin, tmax):
     """`tracer.accel.closest_hit` for many rays (N, 3) of a packed scene: arrays t, object, part, b1,
-    b2 (N,) (tests, benchmarks: the kernel's own traversal and arithmetic)."""
+    b2, delta_t (N,) (tests, benchmarks: the kernel's own traversal and arithmetic)."""
     return accel_closest_hits(geometry_record(P), np.ascontiguousarray(origins, dtype=np.float64),
                               np.ascontiguousarray(directions, dtype=np.float64), tmin, tmax)
 
 
-def surface_at(P, obj, part, b1, b2, o, d, t):
-    """`tracer.accel.surface` of a packed scene's hit (tests): (p, g, n, material, error scale) as 11 values."""
-    return accel_surface(geometry_record(P), obj, part, b1, b2, *o, *d, t)
+def surface_at(P, obj, part, b1, b2, o, d, t, dt):
+    """`tracer.accel.surface` of a packed scene's hit (tests), dt the bound `closest_hits` returned with
+    it: (p, g, n, material, error scale) as 11 values."""
+    return accel_surface(geometry_record(P), obj, part, b1, b2, *o, *d, t, dt)
 
 
 @njit(inline="always", **JIT)

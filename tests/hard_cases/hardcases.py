@@ -94,7 +94,7 @@ def render_checked(scene: S.Scene, **kw):
 
 
 def hits(P, origins, directions, tmin=0.0, tmax=np.inf):
-    """Closest hits of many rays through the kernel's traversal: (t, obj, part, b1, b2) arrays."""
+    """Closest hits of many rays through the kernel's traversal: (t, obj, part, b1, b2, delta_t) arrays."""
     return closest_hits(P, np.ascontiguousarray(origins, dtype=np.float64),
                         np.ascontiguousarray(directions, dtype=np.float64), float(tmin), float(tmax))
 

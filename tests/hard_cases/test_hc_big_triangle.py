@@ -93,18 +93,18 @@ def test_big_triangle_spawn_offset_does_not_depend_on_its_size(s):
     P = pack(scene)
     o, d = camera_rays(scene.camera, WIDTH, HEIGHT)
     o, d = o.reshape(-1, 3), d.reshape(-1, 3)
-    t, obj, part, b1, b2 = hits(P, o, d)
+    t, obj, part, b1, b2, dt = hits(P, o, d)
     hit = np.flatnonzero(obj >= 0)
     assert len(hit) > WIDTH * HEIGHT // 4
     lifts = []
     for i in hit:
-        px, py, pz, gx, gy, gz, _, _, _, _, err = surface_at(P, obj[i], part[i], b1[i], b2[i], o[i], d[i], t[i])
+        px, py, pz, gx, gy, gz, _, _, _, _, err = surface_at(P, obj[i], part[i], b1[i], b2[i], o[i], d[i], t[i], dt[i])
         assert abs(pz) <= OFFSET * err and gz == 1.0
         q = np.array(offset_point(px, py, pz, gx, gy, gz, err, 1.0))
         lifts.append(q[2])
         to_light = LIGHT - q
         dist = np.linalg.norm(to_light)
-        t2, obj2, _, _, _ = hits(P, q[None], (to_light / dist)[None], 0.0, dist)
+        t2, obj2, *_ = hits(P, q[None], (to_light / dist)[None], 0.0, dist)
         assert obj2[0] == -1, f"the shadow ray from pixel {i} re-hits the triangle at t = {t2[0]}"
     lifts = np.array(lifts)
     report("big_triangle_offsets", s=s, max_offset=float(lifts.max()), min_offset=float(lifts.min()))

@@ -177,9 +177,9 @@ def test_04_sph_reint_spawned_rays_never_hit_their_sphere():
         o0 = c + 3 * r * w
         tgt = c + r * 0.9 * rng.uniform(-1, 1, 3) / math.sqrt(3)
         d0 = (tgt - o0) / np.linalg.norm(tgt - o0)
-        t, obj, part, b1, b2 = (a[0] for a in hits(P, o0[None], d0[None]))
+        t, obj, part, b1, b2, dt = (a[0] for a in hits(P, o0[None], d0[None]))
         assert obj == 0
-        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface_at(P, obj, part, b1, b2, o0, d0, t)
+        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface_at(P, obj, part, b1, b2, o0, d0, t, dt)
         if gx * d0[0] + gy * d0[1] + gz * d0[2] > 0:
             gx, gy, gz = -gx, -gy, -gz
         q = np.array(offset_point(px, py, pz, gx, gy, gz, err, 1.0))

@@ -210,7 +210,7 @@ def test_09_tri_degen_rejected_at_pack_with_a_count():
     targets = np.vstack([targets, np.array(DEGENERATE).mean(axis=1)])
     o = targets + [0.01, 0.02, 5.0]
     d = (targets - o) / np.linalg.norm(targets - o, axis=1)[:, None]
-    t, obj, part, b1, b2 = hits(P, o, d)
+    t, obj, part, b1, b2, _ = hits(P, o, d)
     assert np.all((obj == -1) | (part == 0))
     assert np.all(np.isfinite(b1) & np.isfinite(b2))
     report("09 TRI-DEGEN", dropped=6, rays=len(o))
