@@ -202,12 +202,13 @@ def _descend(nodes, stack, sp, base, left, ox, oy, oz, ix, iy, iz, tbest):
     return _pop(stack, sp, base, tbest)
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, stack):
     """Closest triangle under BLAS node `root` for an object-space ray: (t, triangle, b1, b2, delta_t),
     delta_t the test's bound on the error of t (`tracer.intersect.watertight_bounded`; `surface`
     places the hit with it), the hits `cut` cuts out skipped (`tracer.cutouts.cut_record`: None
-    without cut-outs). Near child first; uses stack rows [STACK, 2 STACK)."""
+    without cut-outs). Near child first; uses stack rows [STACK, 2 STACK). Inlined into its one
+    caller, `closest_hit`: a call per mesh instance visited costs more than the walk of a small mesh."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     best = -1
@@ -307,10 +308,12 @@ def _next_leaf(nodes, stack, sp, base, ox, oy, oz, ix, iy, iz, tmax):
     return -1, sp
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax, stack):
     """Any triangle under `root` in (0, tmax), the hits `cut` cuts out skipped: 2 = an opaque one (stop),
-    1 = only transparent ones met, 0 = none. Uses stack rows [STACK, 2 STACK)."""
+    1 = only transparent ones met, 0 = none. Uses stack rows [STACK, 2 STACK). Inlined into its one
+    caller, `occlusion` (with the inlined `shadow_transmittance`: about 11 % less trace time on a
+    soft-shadow scene over a mesh floor, 2.5 s more compile time for a kernel)."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     seen = 0
@@ -361,16 +364,25 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
             seen = max(seen, r)
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def shadow_transmittance(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     """Fraction of light that crosses the segment (0, tmax): 0 at the first opaque surface (any-hit
-    walk), 1 when nothing is in the way, else the product of (1 - opacity) over every surface
-    crossed, found in order by closest hits, each spawned again on the far side of the last."""
+    walk), 1 when nothing is in the way, else (`transparent_crossings`) the product of (1 - opacity)
+    over every surface crossed. Inlined, so that a shadow ray costs its callers one call, not two
+    (a call passes each array of its records: the 6-11 % of trace time this saved on the demo and
+    a soft-shadow scene), while the rare walk behind transparent surfaces stays one function."""
     seen = occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack)
     if seen == 0:
         return 1.0
     if seen == 2:
         return 0.0
+    return transparent_crossings(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack)
+
+
+@njit(**JIT)
+def transparent_crossings(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
+    """The product of (1 - opacity) over every surface the segment (0, tmax) crosses, found in order
+    by closest hits, each spawned again on the far side of the last; 0 at an opaque one."""
     trans = 1.0
     for _ in range(MAX_SHADOW_CROSSINGS):
         t, obj, part, b1, b2, dt = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, tmax, stack)

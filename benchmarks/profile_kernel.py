@@ -1,0 +1,154 @@
+"""Where the kernel's time goes: a sampling profile of the render threads, per compiled function.
+
+    .venv/bin/python benchmarks/profile_kernel.py SCENE [--res 320 240] [--spp 4] [--renders 4]
+                                                  [--threads 1] [--top 20]
+
+perf (Linux `perf`, the software cpu-clock event, so it works in a VM without hardware counters)
+samples the threads named `whitted-tiles` (`tracer.render.run_kernel` names them) while the scene
+renders `--renders` times. Numba's compiled code has no symbols perf can see, so this writes perf's
+map of JIT code, /tmp/perf-<pid>.map: every function of the kernel's compiled object (its ELF
+symbol table gives names and sizes, the loaded library their addresses). A kernel loaded from the
+on-disk cache keeps no object to read, so the run compiles into a fresh, temporary cache (about
+30-60 s) before it profiles. Functions marked inline="always" are part of their callers' rows.
+
+Prints the machine and a markdown table: function, share of the render threads' samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+_CACHE = tempfile.mkdtemp(prefix="whitted-profile-")
+os.environ["NUMBA_CACHE_DIR"] = _CACHE        # before numba and tracer read it: compile, keep the object
+
+import numba  # noqa: E402  (before colour-science, the project's rule)
+
+_STT_FUNC, _SHT_SYMTAB = 2, 2
+
+
+def elf_functions(obj: bytes) -> list[tuple[str, int]]:
+    """(name, size) of every sized function symbol of an ELF64 little-endian object file."""
+    if obj[:4] != b"\x7fELF" or obj[4] != 2 or obj[5] != 1:
+        raise ValueError("not an ELF64 little-endian object")
+    shoff = struct.unpack_from("<Q", obj, 0x28)[0]
+    shentsize, shnum = struct.unpack_from("<HH", obj, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", obj, shoff + i * shentsize) for i in range(shnum)]
+    out = []
+    for sec in sections:
+        if sec[1] != _SHT_SYMTAB:
+            continue
+        strings = sections[sec[6]][4]            # the linked string table's file offset
+        for k in range(sec[5] // 24):
+            name, info, _, _, _, size = struct.unpack_from("<IBBHQQ", obj, sec[4] + 24 * k)
+            if info & 0xF == _STT_FUNC and size > 0:
+                start = strings + name
+                out.append((obj[start:obj.index(b"\0", start)].decode(), size))
+    return out
+
+
+def write_perf_map(dispatchers) -> Path:
+    """/tmp/perf-<pid>.map for every compiled overload of `dispatchers` (freshly compiled ones)."""
+    rows = set()
+    for disp in dispatchers:
+        for cres in disp.overloads.values():
+            lib = cres.library
+            for name, size in elf_functions(lib._get_compiled_object()):
+                addr = lib.get_pointer_to_function(name)
+                if addr:
+                    rows.add((addr, size, name))
+    path = Path(f"/tmp/perf-{os.getpid()}.map")
+    path.write_text("".join(f"{a:x} {s:x} {n}\n" for a, s, n in sorted(rows)))
+    return path
+
+
+def short_name(symbol: str) -> str:
+    """tracer.shade.area_light from Numba's mangled _ZN6tracer5shade10area_lightB4v193B56...E..."""
+    if not symbol.startswith("_ZN"):
+        return symbol
+    parts, i = [], 3
+    while i < len(symbol) and symbol[i].isdigit():
+        m = re.match(r"\d+", symbol[i:])
+        n = int(m.group())
+        i += len(m.group())
+        parts.append(symbol[i:i + n])
+        i += n
+    return ".".join(parts) or symbol
+
+
+def profile(pid_dir: Path, seconds_fn) -> Counter:
+    """Run seconds_fn() under `perf record` attached to this process; samples per symbol of the
+    render threads."""
+    data = pid_dir / "perf.data"
+    rec = subprocess.Popen(["perf", "record", "-e", "cpu-clock", "-F", "2999", "-p", str(os.getpid()),
+                            "-o", str(data)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(1.0)                        # perf attaches
+    try:
+        seconds_fn()
+    finally:
+        rec.send_signal(signal.SIGINT)
+        rec.wait(timeout=60)
+    rep = subprocess.run(["perf", "report", "-i", str(data), "--comms", "whitted-tiles", "--sort", "symbol",
+                          "--stdio", "--no-children", "-F", "sample,symbol"],
+                         capture_output=True, text=True, check=True)
+    counts = Counter()
+    for line in rep.stdout.splitlines():
+        m = re.match(r"\s*(\d+)\s+\[\.\]\s+(\S+)", line)
+        if m:
+            counts[short_name(m.group(2))] += int(m.group(1))
+    return counts
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene")
+    ap.add_argument("--res", type=int, nargs=2, default=(320, 240))
+    ap.add_argument("--spp", type=int, default=4)
+    ap.add_argument("--renders", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--top", type=int, default=20)
+    a = ap.parse_args()
+    if shutil.which("perf") is None:
+        print("perf is not installed (Debian: linux-perf)", file=sys.stderr)
+        return 2
+    from ci.regress import machine
+    from tracer import kernel
+    from tracer.render import render
+    from usd_io import load_scene
+    scene = load_scene(a.scene, width=a.res[0], height=a.res[1], spp=a.spp).scene
+    numba.set_num_threads(a.threads)
+    t0 = time.perf_counter()
+    first = render(scene)
+    print(f"machine: {machine()}\ncompiled in a fresh cache: {time.perf_counter() - t0:.1f} s; "
+          f"effects {', '.join(first.effects.active) or 'none'}")
+    perf_map = write_perf_map([kernel.render_tiles])
+    traces = []
+    with tempfile.TemporaryDirectory() as tmp:
+        counts = profile(Path(tmp), lambda: traces.extend(render(scene).stats.trace_seconds
+                                                          for _ in range(a.renders)))
+    perf_map.unlink(missing_ok=True)
+    shutil.rmtree(_CACHE, ignore_errors=True)
+    total = sum(counts.values())
+    print(f"{a.scene} {a.res[0]}x{a.res[1]}, {a.spp} spp, {a.threads} thread(s): trace "
+          f"{min(traces):.3f}-{max(traces):.3f} s a render, {first.stats.rays:,} rays, {total} samples\n")
+    print("| function | share of the render threads' samples |\n|---|---|")
+    for name, n in counts.most_common(a.top):
+        print(f"| `{name}` | {100.0 * n / total:.1f} % |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
