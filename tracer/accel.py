@@ -37,6 +37,8 @@ from tracer.borrow import borrowed, f32_bits, keep_alive
 from tracer.bvh import slab_axis
 from tracer.columns import M_OPACITY, M_TRANSPARENT
 from tracer.cutouts import CutOuts, cut_out, cut_record
+from tracer.geometry_rows import blas_rows, node_rows, shading_rows
+from tracer.threads import run_pieces
 from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, ray_point, ray_shear,
                               shape_surface, watertight)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
@@ -79,22 +81,14 @@ def _rows34(m: np.ndarray) -> np.ndarray:
 
 
 def geometry_record(P) -> Geometry:
-    """The `Geometry` of a `tracer.pack.Packed`: the TLAS and every BLAS in one node table."""
+    """The `Geometry` of a `tracer.pack.Packed`: the TLAS and every BLAS in one node table (its rows
+    and the triangles' shading rows filled by `tracer.geometry_rows`)."""
     n_tl = len(P.tlas_a)
-    lo = np.concatenate([P.tlas_min, P.blas_min]) if len(P.blas_min) else P.tlas_min
-    hi = np.concatenate([P.tlas_max, P.blas_max]) if len(P.blas_max) else P.tlas_max
-    lo32, hi32 = outward_float32(lo, hi)
-    nodes = np.zeros((len(lo), 8), dtype=np.int32)
-    nodes[:, 0:3] = lo32.view(np.int32)
-    nodes[:, 3:6] = hi32.view(np.int32)
-    nodes[:n_tl, 6] = P.tlas_a
-    nodes[:n_tl, 7] = P.tlas_n
+    nodes = np.zeros((n_tl + len(P.blas_a), 8), dtype=np.int32)
+    bounds = nodes.view(np.float32)
+    node_rows(P.tlas_min, P.tlas_max, P.tlas_a, P.tlas_n, bounds, nodes, 0, 0, 0)
     if len(P.blas_a):
-        # each BLAS node's prototype: the last prototype whose node offset is <= the node
-        proto = np.searchsorted(P.proto_node_off, np.arange(len(P.blas_a)), side="right") - 1
-        a = P.blas_a.astype(np.int64)
-        nodes[n_tl:, 6] = np.where(P.blas_n > 0, a + P.proto_tri_off[proto], a + P.proto_node_off[proto] + n_tl)
-        nodes[n_tl:, 7] = P.blas_n
+        blas_rows(P.blas_min, P.blas_max, P.blas_a, P.blas_n, bounds, nodes, n_tl, P.proto_tri_off, P.proto_node_off)
     n_obj = len(P.obj_kind)
     inst = np.zeros((n_obj, I_COLS))
     inst[:, I_INV:I_INV + 12] = _rows34(P.obj_inv)
@@ -106,10 +100,8 @@ def geometry_record(P) -> Geometry:
     inst[mesh, I_ROOT] = P.proto_node_off[P.obj_ref[mesh]] + n_tl
     inst[:, I_MAT] = P.obj_material
     n_tri = len(P.tri_v)
-    tri_s = np.zeros((n_tri, T_COLS))
-    tri_s[:, T_NORMALS:T_NORMALS + 9] = P.tri_n.reshape(n_tri, 9)
-    tri_s[:, T_SMOOTH] = P.tri_smooth
-    tri_s[:, T_MAT] = P.tri_mat
+    tri_s = np.empty((n_tri, T_COLS))
+    run_pieces(lambda s, e: shading_rows(P.tri_n, P.tri_smooth, P.tri_mat, s, e, tri_s), n_tri)
     G = Geometry(nodes=nodes, order=np.ascontiguousarray(P.tlas_order, dtype=np.int32), inst=inst,
                  tri_v=np.ascontiguousarray(P.tri_v.reshape(n_tri, 9), dtype=np.float64), tri_s=tri_s)
     return G if P.cut is None else GeometryCut(*G, *P.cut)

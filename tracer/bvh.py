@@ -22,6 +22,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from tracer.threads import run_tasks
 from tracer.vec import JIT
 
 N_BINS = 12
@@ -32,153 +33,285 @@ MAX_DEPTH = 60
 #: From this level on, nodes are split by equal counts (SAH can peel one primitive per level
 #: off exponentially spaced input; halving bounds the rest of the depth by log2(N)).
 SAH_DEPTH = 28
+#: Below this many primitives the build runs on the calling thread alone.
+PARALLEL_MIN = 50_000
+#: The serial top of a parallel build hands on subtrees of at most 1/TASK_SHARE of the primitives
+#: (and at least 1/(8 TASK_SHARE)), so the threads have enough of them to share out evenly.
+TASK_SHARE = 16
 _GAMMA3 = 3 * 2.0 ** -53 / (1 - 3 * 2.0 ** -53)
 SLAB_SCALE = 1.0 + 2.0 * _GAMMA3
+
+#: A box row (12,): bounds lo (0:3), hi (3:6), centroid bounds lo (6:9), hi (9:12).
+BOX = 12
 
 BVH = namedtuple("BVH", "node_min node_max node_a node_n order")
 
 
 @njit(inline="always", **JIT)
-def _area(lo, hi):
-    dx = hi[0] - lo[0]
-    dy = hi[1] - lo[1]
-    dz = hi[2] - lo[2]
+def _area(B, r):
+    """Surface area of the bounds in box row B[r] (0 for an empty box)."""
+    dx = B[r, 3] - B[r, 0]
+    dy = B[r, 4] - B[r, 1]
+    dz = B[r, 5] - B[r, 2]
     if not (dx >= 0.0 and dy >= 0.0 and dz >= 0.0):
         return 0.0
     return 2.0 * (dx * dy + dy * dz + dz * dx)
 
 
+@njit(inline="always", **JIT)
+def _clear(B, r):
+    """Box row B[r] made empty."""
+    for a in range(3):
+        B[r, a] = np.inf
+        B[r, 3 + a] = -np.inf
+        B[r, 6 + a] = np.inf
+        B[r, 9 + a] = -np.inf
+
+
+@njit(inline="always", **JIT)
+def _grow(B, r, C, k):
+    """Box row B[r] grown by box row C[k]."""
+    for a in range(3):
+        B[r, a] = min(B[r, a], C[k, a])
+        B[r, 3 + a] = max(B[r, 3 + a], C[k, 3 + a])
+        B[r, 6 + a] = min(B[r, 6 + a], C[k, 6 + a])
+        B[r, 9 + a] = max(B[r, 9 + a], C[k, 9 + a])
+
+
+@njit(inline="always", **JIT)
+def _add_prim(B, r, W, j):
+    """Box row B[r] grown by primitive row W[j] (its bounds and its centroid)."""
+    for a in range(3):
+        lo = W[j, a]
+        hi = W[j, 3 + a]
+        c = 0.5 * (lo + hi)
+        B[r, a] = min(B[r, a], lo)
+        B[r, 3 + a] = max(B[r, 3 + a], hi)
+        B[r, 6 + a] = min(B[r, 6 + a], c)
+        B[r, 9 + a] = max(B[r, 9 + a], c)
+
+
 @njit(**JIT)
-def build_arrays(bmin, bmax, max_leaf):
-    """Build over primitive bounds (N,3); returns (node_min, node_max, node_a, node_n, order)."""
-    n = bmin.shape[0]
-    cap = max(2 * n - 1, 1)
-    node_min = np.zeros((cap, 3))
-    node_max = np.zeros((cap, 3))
-    node_a = np.zeros(cap, dtype=np.int32)
-    node_n = np.zeros(cap, dtype=np.int32)
-    order = np.arange(n).astype(np.int32)
-    if n == 0:
-        node_min[0, :] = np.inf
-        node_max[0, :] = -np.inf
-        return node_min[:1], node_max[:1], node_a[:1], node_n[:1], order
-    cent = 0.5 * (bmin + bmax)
-    stack = np.zeros((MAX_BUILD_STACK, 4), dtype=np.int64)
-    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0, 0, n, 0
-    sp = 1  # pending (node, start, end) ranges
-    count = 1
-    bin_min = np.empty((N_BINS, 3))
-    bin_max = np.empty((N_BINS, 3))
+def range_box(W, s, e, B, r):
+    """Box row B[r] := the exact bounds and centroid bounds of primitive rows [s, e) of W (N, 6)."""
+    _clear(B, r)
+    for j in range(s, e):
+        _add_prim(B, r, W, j)
+
+
+@njit(inline="always", **JIT)
+def _bin(W, j, axis, clo, scale):
+    """The bin of primitive row j's centroid (clamped)."""
+    b = int((0.5 * (W[j, axis] + W[j, 3 + axis]) - clo) * scale)
+    return min(max(b, 0), N_BINS - 1)
+
+
+@njit(inline="always", **JIT)
+def _swap(W, ids, i, j):
+    for a in range(6):
+        W[i, a], W[j, a] = W[j, a], W[i, a]
+    ids[i], ids[j] = ids[j], ids[i]
+
+
+@njit(**JIT)
+def build_range(W, ids, s0, e0, level0, box0, max_leaf, task_lo, task_hi,
+                node_min, node_max, node_a, node_n, root, base, tasks, task_box):
+    """Build the subtree of primitive rows [s0, e0) (box row box0 (1, BOX), depth level0) at node
+    `root`, its other nodes from `base` on. W (N, 6) (primitive bounds lo, hi) and ids (N,) are
+    partitioned in place. A node of task_lo..task_hi primitives that would be split is recorded in
+    tasks (node, s, e, level) and task_box instead, for `build` to finish on a thread.
+    Returns (next free node, number of tasks)."""
+    stack = np.empty((MAX_BUILD_STACK, 4), dtype=np.int64)
+    sbox = np.empty((MAX_BUILD_STACK, BOX))      # the box row of each pending range
+    bins = np.empty((N_BINS, BOX))
     bin_cnt = np.empty(N_BINS, dtype=np.int64)
-    right_area = np.empty(N_BINS)
+    used = np.empty(N_BINS, dtype=np.int64)      # the bins that have primitives, ascending
+    right = np.empty((N_BINS, BOX))
     right_cnt = np.empty(N_BINS, dtype=np.int64)
-    lo = np.empty(3)
-    hi = np.empty(3)
-    clo = np.empty(3)
-    chi = np.empty(3)
+    acc = np.empty((1, BOX))
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = root, s0, e0, level0
+    for a in range(BOX):
+        sbox[0, a] = box0[0, a]
+    sp = 1
+    count = base
+    n_tasks = 0
     while sp > 0:
         sp -= 1
         node, s, e, level = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
-        lo[:] = np.inf
-        hi[:] = -np.inf
-        clo[:] = np.inf
-        chi[:] = -np.inf
-        for j in range(s, e):
-            p = order[j]
-            for a in range(3):
-                lo[a] = min(lo[a], bmin[p, a])
-                hi[a] = max(hi[a], bmax[p, a])
-                clo[a] = min(clo[a], cent[p, a])
-                chi[a] = max(chi[a], cent[p, a])
-        node_min[node] = lo
-        node_max[node] = hi
+        for a in range(3):
+            node_min[node, a] = sbox[sp, a]
+            node_max[node, a] = sbox[sp, 3 + a]
         cnt = e - s
         axis = 0
         for a in range(1, 3):
-            if chi[a] - clo[a] > chi[axis] - clo[axis]:
+            if sbox[sp, 9 + a] - sbox[sp, 6 + a] > sbox[sp, 9 + axis] - sbox[sp, 6 + axis]:
                 axis = a
-        ext = chi[axis] - clo[axis]
+        clo = sbox[sp, 6 + axis]
+        ext = sbox[sp, 9 + axis] - clo
         # leaf: few primitives, all centroids equal, or (pathological input) the depth bound
         if cnt <= max_leaf or not ext > 0.0 or level >= MAX_DEPTH or sp >= MAX_BUILD_STACK - 2:
             node_a[node] = s
             node_n[node] = cnt
             continue
-        # bin the centroids
-        bin_min[:, :] = np.inf
-        bin_max[:, :] = -np.inf
-        bin_cnt[:] = 0
+        if task_lo <= cnt <= task_hi:
+            tasks[n_tasks, 0], tasks[n_tasks, 1], tasks[n_tasks, 2], tasks[n_tasks, 3] = node, s, e, level
+            for a in range(BOX):
+                task_box[n_tasks, a] = sbox[sp, a]
+            n_tasks += 1
+            continue
+        # bin the centroids: per bin the primitives' bounds and centroid bounds (a bin's row is set
+        # by its first primitive, so only the bins in use cost anything)
+        for i in range(N_BINS):
+            bin_cnt[i] = 0
         scale = N_BINS / ext
         for j in range(s, e):
-            p = order[j]
-            b = int((cent[p, axis] - clo[axis]) * scale)
-            b = min(max(b, 0), N_BINS - 1)
+            b = _bin(W, j, axis, clo, scale)
+            if bin_cnt[b] == 0:
+                _clear(bins, b)
             bin_cnt[b] += 1
-            for a in range(3):
-                bin_min[b, a] = min(bin_min[b, a], bmin[p, a])
-                bin_max[b, a] = max(bin_max[b, a], bmax[p, a])
-        # sweep from the right: area and count of bins [i, N_BINS)
-        lo[:] = np.inf
-        hi[:] = -np.inf
+            _add_prim(bins, b, W, j)
+        n_used = 0
+        for i in range(N_BINS):
+            if bin_cnt[i] > 0:
+                used[n_used] = i
+                n_used += 1
+        # sweep the bins in use from the right: right[u] is the box of used bins [u, n_used)
         c = 0
-        for i in range(N_BINS - 1, 0, -1):
-            for a in range(3):
-                lo[a] = min(lo[a], bin_min[i, a])
-                hi[a] = max(hi[a], bin_max[i, a])
-            c += bin_cnt[i]
-            right_area[i] = _area(lo, hi)
-            right_cnt[i] = c
-        lo[:] = np.inf
-        hi[:] = -np.inf
+        for u in range(n_used - 1, 0, -1):
+            if u == n_used - 1:
+                _clear(right, u)
+            else:
+                for a in range(BOX):
+                    right[u, a] = right[u + 1, a]
+            _grow(right, u, bins, used[u])
+            c += bin_cnt[used[u]]
+            right_cnt[u] = c
+        # then from the left: the cheapest split after a bin in use (an empty bin's split costs what
+        # the split after the last bin in use before it costs, so the choice is the full sweep's)
+        _clear(acc, 0)
         c = 0
         best_cost = np.inf
         best = -1
-        for i in range(N_BINS - 1):
-            for a in range(3):
-                lo[a] = min(lo[a], bin_min[i, a])
-                hi[a] = max(hi[a], bin_max[i, a])
-            c += bin_cnt[i]
-            if c == 0 or right_cnt[i + 1] == 0:
-                continue
-            cost = _area(lo, hi) * c + right_area[i + 1] * right_cnt[i + 1]
+        for u in range(n_used - 1):
+            _grow(acc, 0, bins, used[u])
+            c += bin_cnt[used[u]]
+            cost = _area(acc, 0) * c + _area(right, u + 1) * right_cnt[u + 1]
             if cost < best_cost:
                 best_cost = cost
-                best = i
-        mid = s
+                best = u
         if level >= SAH_DEPTH:
             best = -1                    # equal counts from here on
+        mid = s
         if best >= 0:
-            # partition order[s:e] so that bins <= best come first
+            # partition rows [s, e) so that bins <= split come first
+            split = used[best]
             i, j = s, e - 1
-            while i <= j:
-                b = int((cent[order[i], axis] - clo[axis]) * scale)
-                b = min(max(b, 0), N_BINS - 1)
-                if b <= best:
+            while True:
+                while i <= j and _bin(W, i, axis, clo, scale) <= split:
                     i += 1
-                else:
-                    order[i], order[j] = order[j], order[i]
+                while i <= j and _bin(W, j, axis, clo, scale) > split:
                     j -= 1
+                if i >= j:
+                    break
+                _swap(W, ids, i, j)
+                i += 1
+                j -= 1
             mid = i
-        if mid <= s or mid >= e:
-            mid = (s + e) // 2
-            # equal-count split along the axis (keeps the tree balanced when SAH cannot split)
-            keys = cent[order[s:e], axis]
-            idx = np.argsort(keys, kind="mergesort")
-            order[s:e] = order[s:e][idx]
         left = count
         count += 2
         node_a[node] = left
         node_n[node] = 0
+        if mid <= s or mid >= e:
+            mid = (s + e) // 2
+            # equal-count split along the axis (keeps the tree balanced when SAH cannot split)
+            keys = 0.5 * (W[s:e, axis] + W[s:e, 3 + axis])
+            idx = np.argsort(keys, kind="mergesort")
+            W[s:e] = W[s:e][idx]
+            ids[s:e] = ids[s:e][idx]
+            range_box(W, mid, e, sbox, sp)
+            range_box(W, s, mid, sbox, sp + 1)
+        else:
+            # the children's boxes are the bins': used [0, best] and [best + 1, n_used)
+            _clear(sbox, sp + 1)
+            for u in range(best + 1):
+                _grow(sbox, sp + 1, bins, used[u])
+            for a in range(BOX):
+                sbox[sp, a] = right[best + 1, a]
         stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left + 1, mid, e, level + 1
-        sp += 1
-        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left, s, mid, level + 1
-        sp += 1
-    return node_min[:count], node_max[:count], node_a[:count], node_n[:count], order
+        stack[sp + 1, 0], stack[sp + 1, 1], stack[sp + 1, 2], stack[sp + 1, 3] = left, s, mid, level + 1
+        sp += 2
+    return count, n_tasks
 
 
-def build(bmin: np.ndarray, bmax: np.ndarray, max_leaf: int = MAX_LEAF) -> BVH:
+@njit(**JIT)
+def compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends):
+    """Close the gaps between the top part [0, top) and the subtrees built at [starts[k], ends[k])
+    (task k's root, tasks[k, 0], is in the top part): move each subtree down and rebase its links.
+    Returns the node count."""
+    dst = top
+    for k in range(len(starts)):
+        shift = starts[k] - dst
+        for i in range(starts[k], ends[k]):
+            d = i - shift
+            for a in range(3):
+                node_min[d, a] = node_min[i, a]
+                node_max[d, a] = node_max[i, a]
+            node_n[d] = node_n[i]
+            node_a[d] = node_a[i] - shift if node_n[i] == 0 else node_a[i]
+        r = tasks[k, 0]
+        if node_n[r] == 0:
+            node_a[r] -= shift
+        dst += ends[k] - starts[k]
+    return dst
+
+
+def build(bmin: np.ndarray, bmax: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = None) -> BVH:
     """A BVH over primitives with bounds `bmin`, `bmax` (N,3)."""
-    return BVH(*build_arrays(np.ascontiguousarray(bmin, dtype=np.float64),
-                             np.ascontiguousarray(bmax, dtype=np.float64), max_leaf))
+    n = len(bmin)
+    W = np.empty((n, 6))
+    W[:, :3] = bmin
+    W[:, 3:] = bmax
+    return build_rows(W, max_leaf, threads)
+
+
+def build_rows(W: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = None) -> BVH:
+    """A BVH over the primitives whose bounds are the rows (lo, hi) of W (N, 6) float64, which it
+    reorders in place (into `order`). Large inputs: the top levels on this thread, then the subtrees
+    below them on `threads` threads (default Numba's count); the tree is the same on any count."""
+    n = len(W)
+    cap = max(2 * n - 1, 1)
+    node_min = np.empty((cap, 3))
+    node_max = np.empty((cap, 3))
+    node_a = np.zeros(cap, dtype=np.int32)
+    node_n = np.zeros(cap, dtype=np.int32)
+    ids = np.arange(n, dtype=np.int32)
+    if n == 0:
+        node_min[0, :] = np.inf
+        node_max[0, :] = -np.inf
+        return BVH(node_min, node_max, node_a, node_n, ids)
+    box = np.empty((1, BOX))
+    range_box(W, 0, n, box, 0)
+    task_hi = n // TASK_SHARE if n >= PARALLEL_MIN else 0
+    task_lo = max(task_hi // 8, 1)
+    tasks = np.zeros((n // task_lo + 1 if task_hi else 0, 4), dtype=np.int64)
+    task_box = np.zeros((len(tasks), BOX))
+    top, n_tasks = build_range(W, ids, 0, n, 0, box, max_leaf, task_lo, task_hi,
+                               node_min, node_max, node_a, node_n, 0, 1, tasks, task_box)
+    count = top
+    if n_tasks:
+        tasks, task_box = tasks[:n_tasks], task_box[:n_tasks]
+        sizes = tasks[:, 2] - tasks[:, 1]
+        starts = top + np.concatenate([[0], np.cumsum(2 * sizes - 2)[:-1]])
+        ends = starts.copy()
+
+        def run(k):
+            node, s, e, level = (int(x) for x in tasks[k])
+            ends[k] = build_range(W, ids, s, e, level, task_box[k:k + 1], max_leaf, 0, -1,
+                                  node_min, node_max, node_a, node_n, node, int(starts[k]), tasks[:0], task_box[:0])[0]
+
+        run_tasks(run, np.argsort(-sizes, kind="stable"), threads)
+        count = compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends)
+    return BVH(node_min[:count], node_max[:count], node_a[:count], node_n[:count], ids)
 
 
 @njit(inline="always", **JIT)

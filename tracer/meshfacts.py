@@ -14,11 +14,24 @@ ZERO_AREA = 1e-12
 
 
 def zero_area(v: np.ndarray) -> np.ndarray:
-    """(T,) mask of the zero-area triangles of v (T,3,3): collinear corners, repeated vertices, needles."""
+    """(T,) mask of the zero-area triangles of v (T,3,3): collinear corners, repeated vertices, needles.
+    Written out per component, in the order `tracer.meshpack` evaluates it, so both give the same mask."""
+    v = np.asarray(v, dtype=np.float64)
     e0, e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0], v[:, 2] - v[:, 1]
-    area2 = np.linalg.norm(np.cross(e0, e1), axis=1)
-    longest2 = np.max([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)], axis=0)
+    x0, y0, z0 = e0.T
+    x1, y1, z1 = e1.T
+    cx = y0 * z1 - z0 * y1
+    cy = z0 * x1 - x0 * z1
+    cz = x0 * y1 - y0 * x1
+    area2 = np.sqrt(cx * cx + cy * cy + cz * cz)
+    longest2 = np.maximum(np.maximum(_length2(e0), _length2(e1)), _length2(e2))
     return ~(area2 > ZERO_AREA * longest2)
+
+
+def _length2(e: np.ndarray) -> np.ndarray:
+    """(T,) squared lengths of edges e (T,3), summed x, y, z in that order."""
+    x, y, z = e.T
+    return x * x + y * y + z * z
 
 
 def is_closed(v: np.ndarray) -> bool:

@@ -19,6 +19,7 @@ from tracer.inside import inside_shape
 from tracer.light_terms import light_terms
 from tracer.cutouts import cutout_record
 from tracer.material_terms import cut_everywhere, material_terms
+from tracer.meshpack import gather_rows, kept_boxes
 from tracer.scene import MAP_OPACITY
 from tracer.tangents import frame_warnings
 from tracer.meshfacts import ZERO_AREA, interior_material, is_closed, zero_area  # noqa: F401  (ZERO_AREA: re-exported)
@@ -112,37 +113,40 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         blo.append(wlo), bhi.append(whi)
 
     # prototypes: a BLAS each, triangles reordered into leaf order
-    tri_v, tri_n, tri_s, tri_m = [], [], [], []
+    boxes = []
+    for proto in meshes.prototypes:
+        dropped = (gone & ~(mapped & (len(proto.corner_uvs) > 0))).astype(np.uint8)
+        rows, kept, zero = kept_boxes(proto.points, proto.triangles, proto.material, dropped)
+        if zero and warnings is not None:
+            warnings.append(f"mesh {proto.name}: {zero} zero-area triangle(s) dropped"
+                            + (" (nothing left: not drawn)" if not len(kept) else ""))
+        boxes.append((rows, kept))
+    n_tri = sum(len(kept) for _, kept in boxes)
+    tri_v, tri_n = np.empty((n_tri, 3, 3)), np.zeros((n_tri, 3, 3))
+    tri_s, tri_m = np.empty(n_tri, dtype=np.uint8), np.empty(n_tri, dtype=np.int32)
     proto_tri_off, proto_node_off = [], []
     bl_min, bl_max, bl_a, bl_n = [], [], [], []
     proto_bounds = []
     t_off = n_off = 0
-    for proto in meshes.prototypes:
-        v = proto.points[proto.triangles]                        # (T,3,3)
-        cut = gone[proto.material] & ~(mapped[proto.material] & (len(proto.corner_uvs) > 0))
-        keep = ~degenerate_triangles(v) & ~cut
-        if not np.all(keep | cut) and warnings is not None:
-            dropped = int(np.sum(~keep & ~cut))
-            warnings.append(f"mesh {proto.name}: {dropped} zero-area triangle(s) dropped"
-                            + (" (nothing left: not drawn)" if not np.any(keep) else ""))
-        sources.append(np.zeros(0, dtype=np.int64))
-        if not np.any(keep):
-            proto_bounds.append(None)
-            proto_tri_off.append(t_off), proto_node_off.append(n_off)
-            continue
-        v = v[keep]
-        tree = bvh.build(v.min(axis=1), v.max(axis=1))
-        o = tree.order
-        sources[-1] = np.flatnonzero(keep)[o]
-        tri_v.append(v[o])
-        tri_n.append(proto.corner_normals[keep][o] if proto.smooth else np.zeros_like(v))
-        tri_s.append(np.full(len(o), 1 if proto.smooth else 0, dtype=np.uint8))
-        tri_m.append(proto.material[keep][o])
+    for proto, (rows, kept) in zip(meshes.prototypes, boxes):
         proto_tri_off.append(t_off), proto_node_off.append(n_off)
+        if not len(kept):
+            sources.append(np.zeros(0, dtype=np.int64))
+            proto_bounds.append(None)
+            continue
+        tree = bvh.build_rows(rows)
+        src = kept[tree.order]
+        sources.append(src)
+        end = t_off + len(src)
+        gather_rows(proto.points, proto.triangles, src, tri_v, t_off)
+        if proto.smooth:
+            np.take(proto.corner_normals, src, axis=0, out=tri_n[t_off:end], mode="clip")   # clip: no buffer
+        tri_s[t_off:end] = 1 if proto.smooth else 0
+        np.take(proto.material, src, out=tri_m[t_off:end], mode="clip")
         bl_min.append(tree.node_min), bl_max.append(tree.node_max)
         bl_a.append(tree.node_a), bl_n.append(tree.node_n)
-        proto_bounds.append(triangle_bounds(v))
-        t_off += len(o)
+        proto_bounds.append((tree.node_min[0], tree.node_max[0]))      # the root: every kept triangle's corners
+        t_off = end
         n_off += len(tree.node_a)
     for j in range(len(meshes)):
         p = int(meshes.prototype[j])
@@ -159,7 +163,8 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
     tlas = bvh.build(blo_a, bhi_a, max_leaf=2)
 
     def cat(parts, shape, dtype):
-        return np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype), dtype=dtype)
+        one = parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype)
+        return np.ascontiguousarray(one, dtype=dtype)
 
     mt = material_terms(scene.materials)
     lt = light_terms(scene.lights)
@@ -173,8 +178,7 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         obj_material=np.array(mats, dtype=np.int32),
         tlas_min=tlas.node_min, tlas_max=tlas.node_max, tlas_a=tlas.node_a, tlas_n=tlas.node_n,
         tlas_order=tlas.order,
-        tri_v=cat(tri_v, (0, 3, 3), np.float64), tri_n=cat(tri_n, (0, 3, 3), np.float64),
-        tri_smooth=cat(tri_s, (0,), np.uint8), tri_mat=cat(tri_m, (0,), np.int32),
+        tri_v=tri_v, tri_n=tri_n, tri_smooth=tri_s, tri_mat=tri_m,
         proto_tri_off=np.array(proto_tri_off, dtype=np.int64),
         proto_node_off=np.array(proto_node_off, dtype=np.int64),
         blas_min=cat(bl_min, (0, 3), np.float64), blas_max=cat(bl_max, (0, 3), np.float64),

@@ -1,0 +1,68 @@
+"""Running compiled (nogil) work on a few Python threads: a list of tasks, or a range cut in pieces.
+
+The packing and the BVH build use it (the render has its own scheduler, `tracer.render.run_kernel`).
+Results never depend on the thread count: each task writes its own part of the output.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numba
+
+
+def thread_count(threads: int | None) -> int:
+    """`threads`, or Numba's thread count (which `--threads` sets) when None."""
+    return max(1, threads or numba.get_num_threads())
+
+
+def run_tasks(run, order, threads: int | None = None) -> None:
+    """run(k) for every k in `order`, the next k taken by whichever of the threads is free (the calling
+    thread is one of them); the first exception is raised here once every thread has stopped."""
+    lock = threading.Lock()
+    todo = list(order)[::-1]
+    errors = []
+
+    def work():
+        while True:
+            with lock:
+                if not todo or errors:
+                    return
+                k = todo.pop()
+            try:
+                run(k)
+            except BaseException as exc:     # noqa: BLE001  (re-raised in the calling thread)
+                errors.append(exc)
+
+    workers = [threading.Thread(target=work, daemon=True) for _ in range(min(thread_count(threads), len(todo)) - 1)]
+    for t in workers:
+        t.start()
+    work()
+    for t in workers:
+        t.join()
+    if errors:
+        raise errors[0]
+
+
+#: Below this many items a range runs on the calling thread alone (a thread costs ~50 us to start).
+MIN_PER_THREAD = 65536
+
+
+def range_pieces(n: int, threads: int | None = None) -> list[tuple[int, int]]:
+    """[0, n) cut into one contiguous piece per thread (fewer for a short range), in order."""
+    k = max(1, min(thread_count(threads), n // MIN_PER_THREAD))
+    cuts = [n * i // k for i in range(k + 1)]
+    return list(zip(cuts[:-1], cuts[1:]))
+
+
+def run_pieces(run, n: int, threads: int | None = None) -> list:
+    """run(start, end) on each piece of [0, n) (`range_pieces`), the pieces on threads; their results,
+    in order."""
+    pieces = range_pieces(n, threads)
+    out = [None] * len(pieces)
+
+    def one(k):
+        out[k] = run(*pieces[k])
+
+    run_tasks(one, range(len(pieces)), threads)
+    return out
