@@ -79,6 +79,14 @@ def _grow(B, r, C, k):
 
 
 @njit(inline="always", **JIT)
+def _grow_bounds(B, r, C, k):
+    """The bounds of box row B[r] grown by those of C[k] (the centroid bounds left as they are)."""
+    for a in range(3):
+        B[r, a] = min(B[r, a], C[k, a])
+        B[r, 3 + a] = max(B[r, 3 + a], C[k, 3 + a])
+
+
+@njit(inline="always", **JIT)
 def _add_prim(B, r, W, j):
     """Box row B[r] grown by primitive row W[j] (its bounds and its centroid)."""
     for a in range(3):
@@ -175,15 +183,16 @@ def build_range(W, ids, s0, e0, level0, box0, max_leaf, task_lo, task_hi,
             if bin_cnt[i] > 0:
                 used[n_used] = i
                 n_used += 1
-        # sweep the bins in use from the right: right[u] is the box of used bins [u, n_used)
+        # sweep the bins in use from the right: right[u] bounds the used bins [u, n_used) (the SAH
+        # needs bounds only; the chosen children's centroid bounds are gathered below)
         c = 0
         for u in range(n_used - 1, 0, -1):
             if u == n_used - 1:
                 _clear(right, u)
             else:
-                for a in range(BOX):
+                for a in range(6):
                     right[u, a] = right[u + 1, a]
-            _grow(right, u, bins, used[u])
+            _grow_bounds(right, u, bins, used[u])
             c += bin_cnt[used[u]]
             right_cnt[u] = c
         # then from the left: the cheapest split after a bin in use (an empty bin's split costs what
@@ -193,7 +202,7 @@ def build_range(W, ids, s0, e0, level0, box0, max_leaf, task_lo, task_hi,
         best_cost = np.inf
         best = -1
         for u in range(n_used - 1):
-            _grow(acc, 0, bins, used[u])
+            _grow_bounds(acc, 0, bins, used[u])
             c += bin_cnt[used[u]]
             cost = _area(acc, 0) * c + _area(right, u + 1) * right_cnt[u + 1]
             if cost < best_cost:
@@ -233,10 +242,9 @@ def build_range(W, ids, s0, e0, level0, box0, max_leaf, task_lo, task_hi,
         else:
             # the children's boxes are the bins': used [0, best] and [best + 1, n_used)
             _clear(sbox, sp + 1)
-            for u in range(best + 1):
-                _grow(sbox, sp + 1, bins, used[u])
-            for a in range(BOX):
-                sbox[sp, a] = right[best + 1, a]
+            _clear(sbox, sp)
+            for u in range(n_used):
+                _grow(sbox, sp + 1 if u <= best else sp, bins, used[u])
         stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = left + 1, mid, e, level + 1
         stack[sp + 1, 0], stack[sp + 1, 1], stack[sp + 1, 2], stack[sp + 1, 3] = left, s, mid, level + 1
         sp += 2
