@@ -47,7 +47,7 @@ BOX = 12
 BVH = namedtuple("BVH", "node_min node_max node_a node_n order")
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _area(B, r):
     """Surface area of the bounds in box row B[r] (0 for an empty box)."""
     dx = B[r, 3] - B[r, 0]
@@ -58,7 +58,7 @@ def _area(B, r):
     return 2.0 * (dx * dy + dy * dz + dz * dx)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _clear(B, r):
     """Box row B[r] made empty."""
     for a in range(3):
@@ -68,7 +68,7 @@ def _clear(B, r):
         B[r, 9 + a] = -np.inf
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _grow(B, r, C, k):
     """Box row B[r] grown by box row C[k]."""
     for a in range(3):
@@ -78,7 +78,7 @@ def _grow(B, r, C, k):
         B[r, 9 + a] = max(B[r, 9 + a], C[k, 9 + a])
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _grow_bounds(B, r, C, k):
     """The bounds of box row B[r] grown by those of C[k] (the centroid bounds left as they are)."""
     for a in range(3):
@@ -86,7 +86,7 @@ def _grow_bounds(B, r, C, k):
         B[r, 3 + a] = max(B[r, 3 + a], C[k, 3 + a])
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _add_prim(B, r, W, j):
     """Box row B[r] grown by primitive row W[j] (its bounds and its centroid)."""
     for a in range(3):
@@ -107,18 +107,34 @@ def range_box(W, s, e, B, r):
         _add_prim(B, r, W, j)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _bin(W, j, axis, clo, scale):
     """The bin of primitive row j's centroid (clamped)."""
     b = int((0.5 * (W[j, axis] + W[j, 3 + axis]) - clo) * scale)
     return min(max(b, 0), N_BINS - 1)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _swap(W, ids, i, j):
     for a in range(6):
         W[i, a], W[j, a] = W[j, a], W[i, a]
     ids[i], ids[j] = ids[j], ids[i]
+
+
+@njit(**JIT)
+def _permute(W, ids, s, idx):
+    """Rows s + k of W and ids := rows s + idx[k] (an equal-count split's sort)."""
+    m = len(idx)
+    rows = np.empty((m, 6))
+    moved = np.empty(m, dtype=ids.dtype)
+    for k in range(m):
+        for a in range(6):
+            rows[k, a] = W[s + idx[k], a]
+        moved[k] = ids[s + idx[k]]
+    for k in range(m):
+        for a in range(6):
+            W[s + k, a] = rows[k, a]
+        ids[s + k] = moved[k]
 
 
 @njit(**JIT)
@@ -235,8 +251,7 @@ def build_range(W, ids, s0, e0, level0, box0, max_leaf, task_lo, task_hi,
             # equal-count split along the axis (keeps the tree balanced when SAH cannot split)
             keys = 0.5 * (W[s:e, axis] + W[s:e, 3 + axis])
             idx = np.argsort(keys, kind="mergesort")
-            W[s:e] = W[s:e][idx]
-            ids[s:e] = ids[s:e][idx]
+            _permute(W, ids, s, idx)
             range_box(W, mid, e, sbox, sp)
             range_box(W, s, mid, sbox, sp + 1)
         else:

@@ -112,31 +112,32 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         xf.append(shapes.xform[i]), inv.append(shapes.inverse[i]), mats.append(int(shapes.material[i]))
         blo.append(wlo), bhi.append(whi)
 
-    # prototypes: a BLAS each, triangles reordered into leaf order
-    boxes = []
+    # prototypes: a BLAS each, triangles reordered into leaf order (every tree built, and its boxes
+    # freed, before the triangle rows are made: the rows then reuse the boxes' memory)
+    trees, srcs = [], []
     for proto in meshes.prototypes:
         dropped = (gone & ~(mapped & (len(proto.corner_uvs) > 0))).astype(np.uint8)
         rows, kept, zero = kept_boxes(proto.points, proto.triangles, proto.material, dropped)
         if zero and warnings is not None:
             warnings.append(f"mesh {proto.name}: {zero} zero-area triangle(s) dropped"
                             + (" (nothing left: not drawn)" if not len(kept) else ""))
-        boxes.append((rows, kept))
-    n_tri = sum(len(kept) for _, kept in boxes)
+        tree = bvh.build_rows(rows) if len(kept) else None
+        del rows
+        trees.append(tree)
+        srcs.append(kept[tree.order] if len(kept) else np.zeros(0, dtype=np.int64))
+    n_tri = sum(len(src) for src in srcs)
     tri_v, tri_n = np.empty((n_tri, 3, 3)), np.zeros((n_tri, 3, 3))
     tri_s, tri_m = np.empty(n_tri, dtype=np.uint8), np.empty(n_tri, dtype=np.int32)
     proto_tri_off, proto_node_off = [], []
     bl_min, bl_max, bl_a, bl_n = [], [], [], []
     proto_bounds = []
     t_off = n_off = 0
-    for proto, (rows, kept) in zip(meshes.prototypes, boxes):
+    for proto, tree, src in zip(meshes.prototypes, trees, srcs):
         proto_tri_off.append(t_off), proto_node_off.append(n_off)
-        if not len(kept):
-            sources.append(np.zeros(0, dtype=np.int64))
+        sources.append(src)
+        if tree is None:
             proto_bounds.append(None)
             continue
-        tree = bvh.build_rows(rows)
-        src = kept[tree.order]
-        sources.append(src)
         end = t_off + len(src)
         gather_rows(proto.points, proto.triangles, src, tri_v, t_off)
         if proto.smooth:
