@@ -6,12 +6,17 @@ Layout (tinybvh-style), for N primitives at most 2N-1 nodes:
                                  leaf: first slot in `order`
   node_n (nodes,)                0 for an internal node, else the leaf's primitive count
   order (N,)                     primitive ids, leaf ranges contiguous
-Node 0 is the root. Invariants kept by `build`: every node's bounds contain its
-primitives' bounds; a leaf is made whenever the centroid extent is zero (so
-equal centroids cannot recurse forever); bucket indices are clamped; the tree is
-at most MAX_DEPTH levels deep, whatever the input (below SAH_DEPTH levels the
-split is by equal counts, which halves the range), so the traversal's fixed
-stacks (`tracer.trace.STACK`) cannot overflow.
+Node 0 is the root. Invariants kept by `build`: every node's bounds are exactly the union of its
+primitives' bounds; a leaf is made whenever the centroid extent is zero (so equal centroids cannot
+recurse forever); bucket indices are clamped; the tree is at most MAX_DEPTH levels deep, whatever the
+input (below SAH_DEPTH levels the split is by equal counts, which halves the range), so the
+traversal's fixed stacks (`tracer.trace.STACK`) cannot overflow.
+The build: a node's N_BINS bins over its widest centroid axis each keep their primitives' bounds,
+centroid bounds and count, so the one binning pass gives the split of least SAH cost and both
+children's boxes (no bounds pass per node); the primitives' rows (lo, hi) are partitioned in place
+with their ids (sequential memory, not gathers through `order`). Above PARALLEL_MIN primitives the
+subtrees below the top levels are built on threads, each into its own node slots, then packed down
+(`compact`): node numbering does not depend on the thread count.
 The slab test is conservative (tFar scaled by 1 + 2*gamma(3), Ize 2013) and
 skips a slab whose plane the ray lies in (origin on it, zero or -0.0 direction
 component), so rays on a slab plane never miss a box they touch.
