@@ -86,9 +86,9 @@ def geometry_record(P) -> Geometry:
     n_tl = len(P.tlas_a)
     nodes = np.zeros((n_tl + len(P.blas_a), 8), dtype=np.int32)
     bounds = nodes.view(np.float32)
-    node_rows(P.tlas_min, P.tlas_max, P.tlas_a, P.tlas_n, bounds, nodes, 0, 0, 0)
-    if len(P.blas_a):
-        blas_rows(P.blas_min, P.blas_max, P.blas_a, P.blas_n, bounds, nodes, n_tl, P.proto_tri_off, P.proto_node_off)
+    node_rows(P.tlas_min, P.tlas_max, P.tlas_a, P.tlas_n, bounds, nodes, 0, 0, 0, 0, n_tl)
+    run_pieces(lambda s, e: blas_rows(P.blas_min, P.blas_max, P.blas_a, P.blas_n, bounds, nodes, n_tl,
+                                      P.proto_tri_off, P.proto_node_off, s, e), len(P.blas_a))
     n_obj = len(P.obj_kind)
     inst = np.zeros((n_obj, I_COLS))
     inst[:, I_INV:I_INV + 12] = _rows34(P.obj_inv)

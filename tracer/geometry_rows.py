@@ -23,11 +23,11 @@ def _outward(bounds, links, r, k, x, down):
 
 
 @njit(**JIT)
-def node_rows(lo, hi, a, n, bounds, links, row0, leaf_off, inner_off):
-    """Rows [row0, row0 + len(a)) of the node table: bounds (N, 8) float32 and links (N, 8) int32 are
-    two views of it. Bounds rounded outward from lo, hi (n, 3); a leaf's first index + leaf_off, an
-    internal node's left child + inner_off."""
-    for i in range(len(a)):
+def node_rows(lo, hi, a, n, bounds, links, row0, leaf_off, inner_off, s, e):
+    """Rows row0 + i, i in [s, e), of the node table from node i: bounds (N, 8) float32 and links
+    (N, 8) int32 are two views of the table. Bounds rounded outward from lo, hi (n, 3); a leaf's first
+    index + leaf_off, an internal node's left child + inner_off."""
+    for i in range(s, e):
         r = row0 + i
         for k in range(3):
             _outward(bounds, links, r, k, lo[i, k], True)
@@ -37,14 +37,16 @@ def node_rows(lo, hi, a, n, bounds, links, row0, leaf_off, inner_off):
 
 
 @njit(**JIT)
-def blas_rows(lo, hi, a, n, bounds, links, row0, tri_off, node_off):
-    """`node_rows` for every prototype's BLAS, stored one after another from row row0: prototype p's
-    nodes start at node_off[p], its leaves index triangles from tri_off[p]."""
+def blas_rows(lo, hi, a, n, bounds, links, row0, tri_off, node_off, s, e):
+    """`node_rows` for nodes [s, e) of the BLAS of every prototype, stored one after another from row
+    row0: prototype p's nodes start at node_off[p] (ascending), its leaves index triangles from
+    tri_off[p]."""
     n_proto = len(node_off)
     for p in range(n_proto):
-        s = node_off[p]
-        e = node_off[p + 1] if p + 1 < n_proto else len(a)
-        node_rows(lo[s:e], hi[s:e], a[s:e], n[s:e], bounds, links, row0 + s, tri_off[p], row0 + s)
+        first = max(node_off[p], s)
+        end = min(node_off[p + 1] if p + 1 < n_proto else len(a), e)
+        if first < end:
+            node_rows(lo, hi, a, n, bounds, links, row0, tri_off[p], row0 + node_off[p], first, end)
 
 
 @njit(**JIT)

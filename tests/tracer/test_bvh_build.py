@@ -151,8 +151,32 @@ def test_node_rows_round_outward_as_outward_float32():
                             [1e-46, -1e-46, 3.4028234663852886e38], [np.inf, -np.inf, 1.0 / 3.0]]])
     nodes = np.zeros((len(x), 8), dtype=np.int32)
     a, n = np.arange(len(x), dtype=np.int32), np.arange(len(x), dtype=np.int32) % 3
-    node_rows(x, x, a, n, nodes.view(np.float32), nodes, 0, 100, 7)
+    node_rows(x, x, a, n, nodes.view(np.float32), nodes, 0, 100, 7, 0, len(x))
     with np.errstate(over="ignore"):
         lo32, hi32 = outward_float32(x, x)
     assert np.array_equal(nodes[:, 0:3], lo32.view(np.int32)) and np.array_equal(nodes[:, 3:6], hi32.view(np.int32))
     assert np.array_equal(nodes[:, 6], np.where(n > 0, a + 100, a + 7)) and np.array_equal(nodes[:, 7], n)
+
+
+@pytest.mark.parametrize("pieces", [1, 3])
+def test_node_table_is_the_numpy_construction(monkeypatch, pieces):
+    """The node table of three prototypes (one drawn twice), its rows filled in pieces that cut through
+    prototypes: float32 bounds as `outward_float32` rounds them, leaves offset to the prototype's
+    triangles, internal links to its nodes after the TLAS."""
+    b = SceneBuilder()
+    b.material("m")
+    protos = [b.prototype(*height_field(k), 0) for k in (5, 9, 4)]
+    for p in protos + [protos[1]]:
+        b.instance(p)
+    P = pack(b.build(look_at_camera((0, 5, 5), (0, 0, 0))))
+    monkeypatch.setattr(threads, "MIN_PER_THREAD", len(P.blas_a) // pieces)
+    monkeypatch.setattr(threads, "thread_count", lambda n: pieces)
+    assert len(threads.range_pieces(len(P.blas_a))) == pieces
+    nodes = geometry_record(P).nodes
+    n_tl = len(P.tlas_a)
+    lo32, hi32 = outward_float32(np.concatenate([P.tlas_min, P.blas_min]), np.concatenate([P.tlas_max, P.blas_max]))
+    proto = np.searchsorted(P.proto_node_off, np.arange(len(P.blas_a)), side="right") - 1
+    links = np.where(P.blas_n > 0, P.blas_a + P.proto_tri_off[proto], P.blas_a + P.proto_node_off[proto] + n_tl)
+    assert np.array_equal(nodes[:, 0:3], lo32.view(np.int32)) and np.array_equal(nodes[:, 3:6], hi32.view(np.int32))
+    assert np.array_equal(nodes[:n_tl, 6], P.tlas_a) and np.array_equal(nodes[n_tl:, 6], links)
+    assert np.array_equal(nodes[:, 7], np.concatenate([P.tlas_n, P.blas_n]))
