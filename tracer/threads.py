@@ -44,20 +44,25 @@ def run_tasks(run, order, threads: int | None = None) -> None:
         raise errors[0]
 
 
-#: Below this many items a range runs on the calling thread alone (a thread costs ~50 us to start).
-MIN_PER_THREAD = 65536
+#: The shortest piece a range is cut into (a thread costs ~50 us to start).
+MIN_PIECE = 65536
+#: Pieces per thread: taken as the threads come free, so a thread that shares its core with another
+#: process does less of the range instead of holding the others up.
+PIECES_PER_THREAD = 4
 
 
 def range_pieces(n: int, threads: int | None = None) -> list[tuple[int, int]]:
-    """[0, n) cut into one contiguous piece per thread (fewer for a short range), in order."""
-    k = max(1, min(thread_count(threads), n // MIN_PER_THREAD))
+    """[0, n) cut into contiguous pieces, in order: one on one thread, else up to PIECES_PER_THREAD per
+    thread, none shorter than MIN_PIECE (a short range is one piece)."""
+    t = thread_count(threads)
+    k = 1 if t == 1 else max(1, min(PIECES_PER_THREAD * t, n // MIN_PIECE))
     cuts = [n * i // k for i in range(k + 1)]
     return list(zip(cuts[:-1], cuts[1:]))
 
 
 def run_pieces(run, n: int, threads: int | None = None) -> list:
     """run(start, end) on each piece of [0, n) (`range_pieces`), the pieces on threads; their results,
-    in order."""
+    in piece order."""
     pieces = range_pieces(n, threads)
     out = [None] * len(pieces)
 

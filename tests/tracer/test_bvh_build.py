@@ -113,7 +113,7 @@ def test_the_packing_pass_keeps_what_meshfacts_keeps(monkeypatch, pieces):
     points, tris = v.reshape(-1, 3), np.arange(3 * len(v)).reshape(-1, 3)
     material = np.arange(len(v)) % 3
     dropped = np.array([0, 1, 0], dtype=np.uint8)                      # material 1 is not packed
-    monkeypatch.setattr(threads, "MIN_PER_THREAD", len(v) // pieces)
+    monkeypatch.setattr(threads, "MIN_PIECE", len(v) // pieces)
     assert len(threads.range_pieces(len(v), pieces)) == pieces
     W, kept, zero = kept_boxes(points, tris, material, dropped, threads=pieces)
     zero_mask = zero_area(v)
@@ -169,7 +169,7 @@ def test_node_table_is_the_numpy_construction(monkeypatch, pieces):
     for p in protos + [protos[1]]:
         b.instance(p)
     P = pack(b.build(look_at_camera((0, 5, 5), (0, 0, 0))))
-    monkeypatch.setattr(threads, "MIN_PER_THREAD", len(P.blas_a) // pieces)
+    monkeypatch.setattr(threads, "MIN_PIECE", len(P.blas_a) // pieces)
     monkeypatch.setattr(threads, "thread_count", lambda n: pieces)
     assert len(threads.range_pieces(len(P.blas_a))) == pieces
     nodes = geometry_record(P).nodes
