@@ -22,7 +22,7 @@ from tracer.material_terms import cut_everywhere, material_terms
 from tracer.meshpack import gather_rows, kept_boxes
 from tracer.scene import MAP_OPACITY
 from tracer.tangents import frame_warnings
-from tracer.meshfacts import ZERO_AREA, interior_material, is_closed, zero_area  # noqa: F401  (ZERO_AREA: re-exported)
+from tracer.meshfacts import ZERO_AREA, interior_material, is_closed  # noqa: F401  (ZERO_AREA: re-exported)
 from tracer.scene import PERSPECTIVE, Scene
 
 MESH_OBJECT = 4  # object kind of a mesh instance (analytic kinds are tracer.scene's)
@@ -57,11 +57,6 @@ CameraMedia = namedtuple("CameraMedia", "media mior nmedia map")
 def _world_bounds(xform: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World AABB of the object-space box [lo, hi] under `xform`, padded outward for rounding."""
     return padded(*world_box(xform, lo, hi))
-
-
-def degenerate_triangles(v: np.ndarray) -> np.ndarray:
-    """(T,) mask of the zero-area triangles of v (T,3,3) (`tracer.meshfacts.zero_area`: usd_io's rule too)."""
-    return zero_area(v)
 
 
 def per_packed_triangle(scene: Scene, packed: Packed, sources: list | None, data, shape: tuple):

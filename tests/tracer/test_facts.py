@@ -159,7 +159,7 @@ def test_zero_area_is_relative_to_the_longest_edge_and_shared_with_usd_io():
                  dtype=np.float64)
     assert zero_area(v).tolist() == [False, True, True, True, False]
     assert zero_area(v * 1e20).tolist() == zero_area(v).tolist()
-    assert pack.ZERO_AREA == ZERO_AREA and pack.degenerate_triangles(v).tolist() == zero_area(v).tolist()
+    assert pack.ZERO_AREA == ZERO_AREA        # the packing's compiled pass: tests/tracer/test_bvh_build.py
     assert geometry.zero_area is zero_area                        # usd_io drops what the packing would
 
 
