@@ -18,7 +18,7 @@ from numba import njit
 
 from tracer.accel import new_traversal_stack
 from tracer.pack import MAX_MEDIA
-from tracer.shade import QUAD_STACK
+from tracer.shade import light_grid_size
 from tracer.vec import JIT
 
 R_O, R_D, R_W, R_DEPTH, R_NMED, R_TAG, R_WAVE = 0, 3, 6, 9, 10, 11, 12
@@ -38,11 +38,12 @@ N_COUNTERS = 7
 def new_ray_stack(max_depth, n_split=0, n_grid=0):
     """(rays (cap, R_COLS), IOR scratch (6, MAX_MEDIA), traversal scratch, light-grid scratch): one
     render call's scratch. n_grid: the largest area-light grid (N per axis) the lights are sampled on;
-    the light-grid scratch holds its N^2 transmittances and the quad-tree's stack (`tracer.shade`)."""
+    the light-grid scratch holds its N^2 transmittances, the quad-tree's stack and the samples'
+    directions (`tracer.shade.light_grid_size`)."""
     cap = 2 * max_depth + 4 + n_split
     rays = np.zeros((cap, R_COLS))
     scratch = np.ones((6, MAX_MEDIA))
-    lgrid = np.zeros(n_grid * n_grid + 6 * QUAD_STACK)
+    lgrid = np.zeros(light_grid_size(n_grid))
     return rays, scratch, new_traversal_stack(), lgrid
 
 

@@ -133,12 +133,15 @@ def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx
     sr = 0.0
     sg = 0.0
     sb = 0.0
+    dirs = sample_rows(n)
     for j in range(n):
         for i in range(n):
             u = grid_offset(i, n, circular)
             v = grid_offset(j, n, circular)
             lx, ly, lz, dist, fac = _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z,
                                                  a2x, a2y, a2z, px, py, pz)
+            k = dirs + 4 * (j * n + i)          # kept for the shadow rays below
+            lgrid[k], lgrid[k + 1], lgrid[k + 2], lgrid[k + 3] = lx, ly, lz, dist
             if fac <= 0.0:
                 continue
             ndl = nx * lx + ny * ly + nz * lz
@@ -163,29 +166,37 @@ def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx
         if mode != AREA_DISTANT:
             fd = lights[li, L_FADE]
             csum /= 2.0 * math.pi * fd * fd
-        vis_mean, n_rays = quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, a1z,
-                                               a2x, a2y, a2z, px, py, pz, gx, gy, gz, err, stack, lgrid, csum)
+        vis_mean, n_rays = quadtree_visibility(G, mats, area, li, n, px, py, pz, gx, gy, gz, err, stack, lgrid, csum)
         w = vis_mean / (n * n)
         return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n_rays
     # the shadow: every sample of the grid, whatever its shading (POV-Ray's quad-tree average,
     # uniform for N a power of two)
     vis = 0.0
-    for j in range(n):
-        for i in range(n):
-            vis += _grid_visibility(G, mats, lights, area, li, mode, n, circular, i, j, a1x, a1y, a1z, a2x, a2y, a2z,
-                                    px, py, pz, gx, gy, gz, err, stack)
+    for k in range(n * n):
+        vis += _sample_visibility(G, mats, lgrid, dirs + 4 * k, px, py, pz, gx, gy, gz, err, stack)
     w = vis / (n * n) / (n * n)
     return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n * n
 
 
 @njit(inline="always", **JIT)
-def _grid_visibility(G, mats, lights, area, li, mode, n, circular, i, j, a1x, a1y, a1z, a2x, a2y, a2z, px, py, pz,
-                     gx, gy, gz, err, stack):
-    """Transmittance of the shadow ray from p to grid sample (i, j) of light li (0 where p is on it)."""
-    u = grid_offset(i, n, circular)
-    v = grid_offset(j, n, circular)
-    lx, ly, lz, dist, fac = _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z,
-                                         a2x, a2y, a2z, px, py, pz)
+def sample_rows(n):
+    """Where, in the light-grid scratch, the unit directions and distances (4 values each) of an
+    N x N grid's samples begin: after the N^2 cached transmittances and the quad-tree's stack.
+    `area_light` computes them once for the shading and reads them back for the shadow rays."""
+    return n * n + 6 * QUAD_STACK
+
+
+@njit(inline="always", **JIT)
+def light_grid_size(n):
+    """Floats of light-grid scratch an N x N grid needs (`tracer.raystack.new_ray_stack`)."""
+    return sample_rows(n) + 4 * n * n
+
+
+@njit(inline="always", **JIT)
+def _sample_visibility(G, mats, lgrid, k, px, py, pz, gx, gy, gz, err, stack):
+    """Transmittance of the shadow ray from p along the grid sample kept at lgrid[k:k + 4] (unit
+    direction, distance; 0 where p is on the light)."""
+    lx, ly, lz, dist = lgrid[k], lgrid[k + 1], lgrid[k + 2], lgrid[k + 3]
     if dist == 0.0:
         return 0.0
     side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
@@ -203,14 +214,14 @@ LIGHT_ADAPTIVE_THRESHOLD = 0.1
 
 
 @njit(**JIT)
-def quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, a1z, a2x, a2y, a2z, px, py, pz,
-                        gx, gy, gz, err, stack, lgrid, csum):
+def quadtree_visibility(G, mats, area, li, n, px, py, pz, gx, gy, gz, err, stack, lgrid, csum):
     """POV-Ray's adaptive area-light shadow (trace.cpp TraceAreaLightSubsetShadowRay): the region
     [u1, u2] x [v1, v2] of grid indices, from the whole grid at level 0, takes its four corners'
     transmittances (each traced once, cached in lgrid); it is split at floor / ceil of its midpoints
     into four where it is wider than one cell and either level < area.adaptive[li] or two adjacent
     corners differ by more than LIGHT_ADAPTIVE_THRESHOLD in light (csum times the difference), and
-    is otherwise the mean of its corners. Returns (the weighted mean transmittance, rays traced)."""
+    is otherwise the mean of its corners. The samples' directions are those `area_light` kept in
+    lgrid (`sample_rows`). Returns (the weighted mean transmittance, rays traced)."""
     nn = n * n
     for k in range(nn):
         lgrid[k] = -1.0
@@ -232,8 +243,8 @@ def quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, 
             v = v1 if c < 2 else v2
             t = lgrid[u * n + v]
             if t < 0.0:
-                t = _grid_visibility(G, mats, lights, area, li, mode, n, circular, u, v, a1x, a1y, a1z, a2x, a2y,
-                                     a2z, px, py, pz, gx, gy, gz, err, stack)
+                t = _sample_visibility(G, mats, lgrid, sample_rows(n) + 4 * (v * n + u), px, py, pz, gx, gy, gz,
+                                       err, stack)
                 lgrid[u * n + v] = t
                 rays += 1
             if c == 0:
