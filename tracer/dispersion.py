@@ -43,8 +43,8 @@ DISPERSION_EPSILON = 1.0e-10
 #: weights (N,3) colour c_k of each band; expo (N,) x_k, the exponent of D in n_k = I D^x_k;
 #: m_disp (M,) each material's D; obj_disp (objects,) the D of each object's transparent material
 #: (for camera rays that start inside glass; a mesh: its first transparent triangle's, as
-#: `tracer.pack.transparent_materials` finds it).
-Spectral = namedtuple("Spectral", "weights expo m_disp obj_disp")
+#: `tracer.pack.transparent_materials` finds it); on: False when no ray disperses (`dispersion_off`).
+Spectral = namedtuple("Spectral", "weights expo m_disp obj_disp on")
 
 
 def band_wavelengths(n: int) -> np.ndarray:
@@ -120,4 +120,11 @@ def kernel_dispersion(scene, packed, force: bool = False):
     for obj, mat in transparent_materials(packed):
         obj_disp[obj] = m_disp[mat]
     return Spectral(weights=np.ascontiguousarray(band_weights(n)), expo=band_exponents(n),
-                    m_disp=m_disp, obj_disp=obj_disp)
+                    m_disp=m_disp, obj_disp=obj_disp, on=True)
+
+
+def dispersion_off(scene, packed) -> Spectral:
+    """The `spectral` argument switched off, the type of a dispersive scene's: no bands (the ray
+    stack keeps its size), every D = 1, and no colour science imported."""
+    return Spectral(weights=np.zeros((0, 3)), expo=np.zeros(0), m_disp=np.ones(len(scene.materials)),
+                    obj_disp=np.ones(len(packed.obj_kind)), on=False)

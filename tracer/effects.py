@@ -10,23 +10,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracer.dispersion import kernel_dispersion
+from tracer.dispersion import dispersion_off, kernel_dispersion
 from tracer.depth_of_field import dof_requested, kernel_depth_of_field, pupil_diameter
-from tracer.environment import kernel_environment
-from tracer.fog import kernel_fog
+from tracer.environment import environment_off, kernel_environment
+from tracer.fog import FOG_OFF, kernel_fog
 from tracer.material_terms import material_terms
 from tracer.scene import ORTHOGRAPHIC, Scene
 from tracer.soft_shadows import has_area_lights, kernel_soft_shadows
-from tracer.textures import kernel_textures, used_textures
-from tracer.vertex_colours import has_vertex_colours, kernel_vertex_colours
+from tracer.textures import kernel_textures, textures_off, used_textures
+from tracer.vertex_colours import has_vertex_colours, kernel_vertex_colours, vertex_colours_off
 
 
 #: The kernel's effect arguments, in the order `tracer.kernel.render_tiles` takes them after `cm`.
-#: Each is None when the effect is off: Numba prunes every `if <arg> is not None:` branch at compile
-#: time for an argument typed None, so a scene runs a kernel with exactly its effects compiled in,
-#: and each combination is one specialisation in the on-disk cache.
 KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth_of_field",
                "soft_shadows", "dispersion", "vertex_colours")
+#: The effects that keep a kernel specialisation of their own: off, their argument is None, and
+#: Numba prunes every `if <arg> is not None:` branch at compile time, so each combination of them is
+#: one kernel in the on-disk cache. Every other effect is a run-time switch: off, its argument is a
+#: value of the same type that says so (`on` False, or data that selects nothing), so scenes with
+#: and without it share one kernel. Chosen by measurement (README, "Only the effects a scene calls for").
+SPECIALISED = ("soft_shadows", "dispersion")
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,7 @@ class Effects:
     soft_shadows: bool = False  # area lights sampled N x N (tracer.soft_shadows)
     dispersion: bool = False   # white light splits into bands at dispersive glass (tracer.dispersion)
     vertex_colours: bool = False   # displayColor per vertex or face on meshes (tracer.vertex_colours)
+    specialised: tuple = SPECIALISED   # the effects passed as None when off (their own kernels)
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -55,8 +59,9 @@ class Effects:
 
     @property
     def signature(self) -> tuple[str, ...]:
-        """The effects compiled into the kernel (one cached specialisation per distinct signature)."""
-        return tuple(name for name in KERNEL_ARGS if getattr(self, name))
+        """The specialised effects compiled into the kernel (one cached kernel per distinct signature);
+        the run-time switches are in every kernel."""
+        return tuple(name for name in KERNEL_ARGS if name in self.specialised and getattr(self, name))
 
 
 def analyse(scene: Scene, force_all: bool = False) -> Effects:
@@ -126,19 +131,31 @@ def analyse(scene: Scene, force_all: bool = False) -> Effects:
 
 
 def kernel_args(scene: Scene, packed, effects: Effects, sources=None, warnings: list | None = None) -> tuple:
-    """The effect arguments of `tracer.kernel.render_tiles`, in KERNEL_ARGS order (None = off).
+    """The effect arguments of `tracer.kernel.render_tiles`, in KERNEL_ARGS order: an effect that is
+    on (or forced) gets its data (neutral with `effects.forced` where the scene has none); one that
+    is off gets None if it is specialised (`effects.specialised`), else its switched-off value.
     sources: the triangle order `tracer.pack.pack` recorded (textures need it; recomputed if None);
     warnings: a list that collects what the renderers will not agree on (light samples)."""
-    return (True if effects.shadows else None,
-            True if effects.refraction else None,
-            kernel_fog(scene, packed, force=effects.forced) if effects.fog else None,
-            kernel_environment(scene, packed, force=effects.forced) if effects.environment else None,
-            kernel_textures(scene, packed, force=effects.forced, sources=sources) if effects.textures else None,
-            kernel_depth_of_field(scene, packed, force=effects.forced) if effects.depth_of_field else None,
-            kernel_soft_shadows(scene, packed, force=effects.forced, warnings=warnings) if effects.soft_shadows
-            else None,
-            kernel_dispersion(scene, packed, force=effects.forced) if effects.dispersion else None,
-            kernel_vertex_colours(scene, packed, effects.forced, sources) if effects.vertex_colours else None)
+    force = effects.forced
+
+    def arg(name, on, off):
+        if getattr(effects, name) or force:
+            return on()
+        return None if name in effects.specialised else off()
+
+    return (arg("shadows", lambda: True, lambda: False),
+            arg("refraction", lambda: True, lambda: False),
+            arg("fog", lambda: kernel_fog(scene, packed, force=force), lambda: FOG_OFF),
+            arg("environment", lambda: kernel_environment(scene, packed, force=force), environment_off),
+            arg("textures", lambda: kernel_textures(scene, packed, force=force, sources=sources),
+                lambda: textures_off(len(scene.materials))),
+            arg("depth_of_field", lambda: kernel_depth_of_field(scene, packed, force=force),
+                lambda: kernel_depth_of_field(scene, packed, force=True)),
+            arg("soft_shadows", lambda: kernel_soft_shadows(scene, packed, force=force, warnings=warnings),
+                lambda: kernel_soft_shadows(scene, packed, force=True)),
+            arg("dispersion", lambda: kernel_dispersion(scene, packed, force=force),
+                lambda: dispersion_off(scene, packed)),
+            arg("vertex_colours", lambda: kernel_vertex_colours(scene, packed, force, sources), vertex_colours_off))
 
 
 def _used_materials(scene: Scene) -> np.ndarray:

@@ -16,7 +16,8 @@ is the OpenEXR latlong convention with texel centres at ((j + 0.5)/W, (i + 0.5)/
 Like POV-Ray, the bilinear filter wraps in both directions (within half a row of a
 pole it blends in the opposite pole's row).
 
-The kernel argument is `EnvKernel` or None (effect off: Numba prunes every use).
+The kernel argument is `EnvKernel`; `environment_off()` (`on` False) for a scene without a dome,
+which the kernel tests at run time (the test costs noise: README, "Only the effects a scene calls for").
 """
 
 from __future__ import annotations
@@ -31,8 +32,9 @@ from tracer.vec import JIT
 
 #: The kernel's environment: radiance L (3,), latlong texels (H, W, 3) float32 ((1, 1, 3) zeros when
 #: the dome is a constant colour), has_texture (0/1), rotation world -> dome frame (3, 3) (the
-#: transpose of the scene's dome-to-world rotation), mean radiance Lbar (3,) for the ambient term.
-EnvKernel = namedtuple("EnvKernel", "radiance texels has_texture to_dome mean")
+#: transpose of the scene's dome-to-world rotation), mean radiance Lbar (3,) for the ambient term;
+#: on: False for no environment (escaping rays are black, no ambient term).
+EnvKernel = namedtuple("EnvKernel", "radiance texels has_texture to_dome mean on")
 
 #: POV-Ray's EPSILON, which map_pos adds to both image coordinates before wrapping.
 POV_EPSILON = 1.0e-10
@@ -45,14 +47,19 @@ def kernel_environment(scene, packed=None, force: bool = False):
     if env is None:
         if not force:
             return None
-        return EnvKernel(np.zeros(3), np.zeros((1, 1, 3), dtype=np.float32), 0, np.eye(3), np.zeros(3))
+        return environment_off()._replace(on=True)
     if env.texture is None:
         texels, has = np.zeros((1, 1, 3), dtype=np.float32), 0
     else:
         texels, has = np.ascontiguousarray(env.texture, dtype=np.float32), 1
     return EnvKernel(np.array(env.radiance, dtype=np.float64), texels, has,
                      np.ascontiguousarray(env.rotation.T, dtype=np.float64),
-                     np.array(env.mean_radiance, dtype=np.float64))
+                     np.array(env.mean_radiance, dtype=np.float64), True)
+
+
+def environment_off() -> EnvKernel:
+    """The environment argument of a scene without a dome: switched off, the type of a dome's."""
+    return EnvKernel(np.zeros(3), np.zeros((1, 1, 3), dtype=np.float32), 0, np.eye(3), np.zeros(3), False)
 
 
 @njit(**JIT)

@@ -6,11 +6,10 @@ length d outside every transparent object,
 
     a = max(exp(-d/D), t),   out = (1 - a) fog + a ((1 - f) + f fog) in,
 
-with d = infinity for a ray that hits nothing. Why a separate argument: a scene
-without fog passes None, and Numba prunes every fog branch of the kernel at
-compile time, so fog costs nothing where it is off (the specialisation
-convention of tracer/kernel.py); the fields are plain floats so the kernel
-reads them without indexing.
+with d = infinity for a ray that hits nothing. Why a separate argument with a switch: a scene without fog
+passes `FOG_OFF` (`on` False), and the kernel skips the segment's fog at run time, which
+costs noise (README, "Only the effects a scene calls for"), so fog needs no kernel of its
+own; the fields are plain floats so the kernel reads them without indexing.
 
 The values are precomputed here: `inv_distance` = 1/D (0 for the neutral fog),
 `k*` = (1 - f) + f fog per channel (what multiplies the light seen through
@@ -26,22 +25,25 @@ from numba import njit
 
 from tracer.scene import Scene
 
-#: The kernel's fog argument (all float64).
-FogArg = namedtuple("FogArg", ["inv_distance", "fog_r", "fog_g", "fog_b", "k_r", "k_g", "k_b", "transmit"])
+#: The kernel's fog argument (float64 values; `on` False: the kernel applies no fog).
+FogArg = namedtuple("FogArg", ["inv_distance", "fog_r", "fog_g", "fog_b", "k_r", "k_g", "k_b", "transmit", "on"])
+
+#: The fog argument of a scene without fog: switched off, the same type as a fog.
+FOG_OFF = FogArg(0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, False)
 
 
 def kernel_fog(scene: Scene, packed=None, force: bool = False) -> FogArg | None:
     """The kernel's `fog` argument: None when the scene has no fog; with `force`, a neutral
-    fog (infinite distance, colour 0, no filter) that changes no pixel, bit for bit."""
+    fog (infinite distance, colour 0, no filter), switched on, that changes no pixel, bit for bit."""
     atm = scene.atmosphere
     if atm is None:
         if not force:
             return None
-        return FogArg(0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0)
+        return FOG_OFF._replace(on=True)
     f = atm.filter
     c = [float(v) for v in atm.color]
     k = [(1.0 - f) + f * v for v in c]
-    return FogArg(1.0 / atm.distance, c[0], c[1], c[2], k[0], k[1], k[2], float(atm.transmit))
+    return FogArg(1.0 / atm.distance, c[0], c[1], c[2], k[0], k[1], k[2], float(atm.transmit), True)
 
 
 def fog_transmittance(fog: FogArg, d: float) -> float:

@@ -19,7 +19,7 @@ NaN or infinite is dropped; a scattering event whose children carry more weight 
 caused it is an energy gain; a ray with a zero or non-finite direction is never traced.
 `trace_ray` runs the very same `trace_sample` for one ray and returns the whole ray tree (tests).
 
-Fog (`fog` argument; None prunes it): POV-Ray's constant fog applies to every ray segment, camera,
+Fog (`fog` argument; `on` False skips it): POV-Ray's constant fog applies to every ray segment, camera,
 reflected and refracted, outside transparent objects (a ray whose media list is empty). On the
 explicit stack, this is the invariant: the pixel is the accumulated sum plus, for every entry on
 the stack, its weight times the (fogged) radiance arriving along its ray. Popping a ray and fogging
@@ -27,8 +27,10 @@ its segment therefore adds weight * (1 - a) fog to the sum and scales the weight
 anything behind the hit (its local shading and its children) is added. Shadow rays are not fogged
 (POV-Ray's default, no media_attenuation).
 
-Effect arguments (`tracer.effects.KERNEL_ARGS`) are None when the effect is off: Numba prunes every
-`is not None` branch for an argument typed None, so each combination is its own specialisation.
+Effect arguments (`tracer.effects.KERNEL_ARGS`): a specialised effect (`tracer.effects.SPECIALISED`)
+is None when off, and Numba prunes every `is not None` branch for an argument typed None, so each
+combination of those is its own kernel; every other effect is always a value, switched off at run
+time (`on` False, or data that selects nothing), so scenes with and without it share a kernel.
 """
 
 import math
@@ -49,7 +51,7 @@ from tracer.raystack import (C_BAD_RAY, C_CAMERA, C_ENERGY_GAIN, C_MEDIA_OVERFLO
 from tracer.records import kernel_records
 from tracer.scene import MAX_AA_DEPTH
 from tracer.scatter import KIND_CAMERA, KIND_REFLECT, KIND_TIR, KIND_TRANSMIT, scatter  # noqa: F401
-from tracer.shade import local_shading
+from tracer.shade import hit_material, local_shading
 from tracer.vec import normalize3
 
 # ray-log columns (`trace_ray`): one row per ray popped from the stack
@@ -70,7 +72,7 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
 
     G, mats, lights: `tracer.records`; st: `tracer.raystack.new_ray_stack` scratch; counters: the
     tile's row; cm, ms: the camera ray starts inside set ms of cm (`tracer.pack.CameraMedia`).
-    fog, env, textures, soft_shadows, spectral: the effect arguments or None. log: None in the
+    shadows ... colours: the effect arguments (None, or switched at run time). log: None in the
     render loop (pruned), or (K, LOG_FIELDS) rows for the first K rays popped (`trace_ray`).
     """
     rays, scratch, stack, lgrid = st
@@ -81,9 +83,11 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
     for k in range(MAX_MEDIA):
         scratch[S_MEDIA, k] = cm.media[ms, k]
         scratch[S_MIOR, k] = cm.mior[ms, k]
-        if spectral is not None:
+        if spectral is not None and spectral.on:
             scratch[S_MDISP, k] = spectral.obj_disp[int(cm.media[ms, k])] if k < nmed else 1.0
-    disp = S_MDISP if spectral is not None else -1
+    disp = -1                # the scratch row of the rays' dispersions: -1 without dispersion
+    if spectral is not None and spectral.on:
+        disp = S_MDISP
     sp = push(rays, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, scratch, S_MEDIA, nmed, -4 + KIND_CAMERA, -1,
               disp, counters)
     if sp > 0:
@@ -97,18 +101,18 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
         depth = int(rays[sp, R_DEPTH])
         tag = int(rays[sp, R_TAG])
         wave = int(rays[sp, R_WAVE])
-        nmed = pop_media(rays, sp, scratch, spectral is not None)
+        nmed = pop_media(rays, sp, scratch, disp >= 0)
         t, obj, part, b1, b2 = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
         row = -1
         if log is not None and n_log < log.shape[0]:
             row = n_log
             n_log += 1
             _log_ray(log, row, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, nmed, obj, t, tag, wave, scratch)
-        if fog is not None and nmed == 0:
+        if fog is not None and fog.on and nmed == 0:
             # the segment [origin, hit] (or to infinity) lies outside every transparent object
             rr, rg, rb, wr, wg, wb = fog_segment(fog, t, obj >= 0, rr, rg, rb, wr, wg, wb)
         if obj < 0:
-            if env is not None:   # the ray escapes: the environment's radiance (else black)
+            if env is not None and env.on:   # the ray escapes: the environment's radiance (else black)
                 er, eg, eb = env_radiance(env, dx, dy, dz)
                 rr += wr * er
                 rg += wg * eg
@@ -123,9 +127,10 @@ def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counter
         if nx * dx + ny * dy + nz * dz > 0.0:
             nx, ny, nz = -nx, -ny, -nz
         is_mesh = int(G.inst[obj, I_KIND]) == MESH_OBJECT
+        ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz = hit_material(mats, mat, env, textures, colours,
+                                                                     part if is_mesh else -1, b1, b2, nx, ny, nz)
         lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
-                                         err, stack, lgrid, shadows, soft_shadows, env, textures, colours,
-                                         part if is_mesh else -1, b1, b2)
+                                         err, stack, lgrid, shadows, soft_shadows, ar, ag, ab, ks, n_exp, er, eg, eb)
         counters[C_SHADOW] += n_sh
         rr += wr * lr
         rg += wg * lg
@@ -176,7 +181,8 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
 
     G, mats, lights, cam: the records (`tracer.records`); cm: the camera rays' media
     (`tracer.pack.CameraMedia`); shadows ... colours: the effect arguments in
-    `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in). aa: None
+    `tracer.effects.KERNEL_ARGS` order (None = the effect's code is not compiled in; else a value
+    that may switch it off at run time). aa: None
     (stratified, n_sub x n_sub samples a pixel) or `tracer.adaptive.AdaptiveAA` (`adaptive_tile`),
     which writes the samples each pixel's splits traced into split (H, W) int32. Releases the
     GIL: `tracer.render.run_kernel` runs one call per thread on disjoint tile ranges. The caller owns
@@ -315,11 +321,8 @@ def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, tex
     S = 1 << depth
     fx = lx / S / width - 0.5
     fy = 0.5 - ly / S / height
-    lu0 = 0.0
-    lv0 = 0.0
-    if lens is not None:
-        shift = MAX_AA_DEPTH - depth
-        lu0, lv0, _ = pixel_lens_seed(lx << shift, ly << shift, 1)
+    shift = MAX_AA_DEPTH - depth
+    lu0, lv0, _ = lens_seed(lens, lx << shift, ly << shift, 1)
     ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, cam[5, 2] > 0.5, fx, fy, 0, 1, lu0, lv0, 0)
     cnt[C_CAMERA] += 1
     r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog, env,
@@ -343,11 +346,7 @@ def render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
     ar = 0.0
     ag = 0.0
     ab = 0.0
-    lu0 = 0.0
-    lv0 = 0.0
-    lshift = 0
-    if lens is not None:
-        lu0, lv0, lshift = pixel_lens_seed(x, y, n_sub * n_sub)
+    lu0, lv0, lshift = lens_seed(lens, x, y, n_sub * n_sub)
     for j in range(n_sub):
         y0 = 0.5 - (y + (j + 0.5) / n_sub) / height
         for i in range(n_sub):
@@ -369,9 +368,19 @@ def render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
+def lens_seed(lens, x, y, n_samples):
+    """`tracer.depth_of_field.pixel_lens_seed` of pixel (x, y) for a thin lens (radius > 0), else (0, 0, 0).
+    Not inlined: Numba prunes `lens is not None` for a None argument of a compiled function only."""
+    if lens is not None:
+        if lens.radius > 0.0:
+            return pixel_lens_seed(x, y, n_samples)
+    return 0.0, 0.0, 0
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
 def camera_ray(cam, lens, ortho, x0, y0, k, n_samples, lu0, lv0, lshift):
     """The camera ray through film point (x0, y0) in [-1/2, 1/2]^2 (y up): pinhole, orthographic, or
-    (lens not None, radius > 0) thin lens from pupil sample k of n_samples towards the focus-plane
+    (lens not None, radius > 0: a switched-off lens has radius 0) thin lens from pupil sample k of n_samples towards the focus-plane
     point eye + (fwd f + right sx + up sy) focus / f (tracer/depth_of_field.py)."""
     focal, h_ap, v_ap, h_off, v_off = cam[4, 0], cam[4, 1], cam[4, 2], cam[5, 0], cam[5, 1]
     sx = h_off + x0 * h_ap
@@ -405,7 +414,7 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS),
     counters (N_COUNTERS,)): one log row per ray popped, in the order traced; columns L_* above
     (weights as pushed, before the fog of their segment). fog, env, textures, soft_shadows,
-    spectral: the effect arguments (`tracer.effects.kernel_args`), None = off.
+    spectral: the effect arguments (`tracer.effects.kernel_args`), None = off (pruned).
     """
     from tracer.pack import no_camera_media
     cm = no_camera_media()

@@ -49,7 +49,7 @@ def cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, enteri
     for k in range(nmed):
         scratch[S_NEW_MEDIA, k] = scratch[S_MEDIA, k]
         scratch[S_NEW_MIOR, k] = scratch[S_MIOR, k]
-    if spectral is not None:
+    if spectral is not None and spectral.on:
         for k in range(MAX_MEDIA):
             scratch[S_NEW_MDISP, k] = scratch[S_MDISP, k]
     new_n = nmed
@@ -61,13 +61,13 @@ def cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, enteri
     if pos < 0:                       # entering obj (from outside, or from an enclosing object)
         n_i = 1.0 if nmed == 0 else scratch[S_MIOR, nmed - 1]
         n_t = ior
-        if spectral is not None:
+        if spectral is not None and spectral.on:
             d_i = 1.0 if nmed == 0 else scratch[S_MDISP, nmed - 1]
             d_t = spectral.m_disp[mat]
         if nmed < MAX_MEDIA:
             scratch[S_NEW_MEDIA, nmed] = obj
             scratch[S_NEW_MIOR, nmed] = ior
-            if spectral is not None:
+            if spectral is not None and spectral.on:
                 scratch[S_NEW_MDISP, nmed] = d_t
             new_n = nmed + 1
         else:
@@ -77,14 +77,14 @@ def cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, enteri
         new_n = nmed - 1
         n_i = scratch[S_MIOR, pos]
         n_t = 1.0 if new_n == 0 else scratch[S_MIOR, new_n - 1]
-        if spectral is not None:
+        if spectral is not None and spectral.on:
             d_i = scratch[S_MDISP, pos]
             d_t = 1.0 if new_n == 0 else scratch[S_MDISP, new_n - 1]
         return n_i, n_t, d_i, d_t, new_n
     for k in range(pos, nmed - 1):    # leaving an object that is not the innermost
         scratch[S_NEW_MEDIA, k] = scratch[S_MEDIA, k + 1]
         scratch[S_NEW_MIOR, k] = scratch[S_MIOR, k + 1]
-        if spectral is not None:
+        if spectral is not None and spectral.on:
             scratch[S_NEW_MDISP, k] = scratch[S_MDISP, k + 1]
     return 1.0, 1.0, d_i, d_t, nmed - 1
 
@@ -94,13 +94,17 @@ def scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mes
             px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb, depth, nmed, wave, ptag):
     """Push the children of a hit (normals facing the incoming ray d); returns (sp, eta, F), with
     eta and F NaN where no dielectric interface was crossed (for the ray log)."""
-    disp = S_MDISP if spectral is not None else -1
+    disp = -1                 # the scratch rows of the rays' dispersions: -1 without dispersion
+    new_disp = -1
+    if spectral is not None and spectral.on:
+        disp = S_MDISP
+        new_disp = S_NEW_MDISP
     cos_i = min(max(-(nx * dx + ny * dy + nz * dz), 0.0), 1.0)
     gloss = mats[mat, M_GLOSS]
     ex, ey, ez = reflect(dx, dy, dz, nx, ny, nz, gx, gy, gz)
     qx, qy, qz = offset_point(px, py, pz, gx, gy, gz, err, 1.0)
     opaque = True
-    if refraction is not None:
+    if refraction is not None and refraction:
         opaque = mats[mat, M_TRANSPARENT] == 0.0
     if opaque:
         if gloss > 0.0:
@@ -116,8 +120,7 @@ def scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mes
     n_i, n_t, d_i, d_t, new_n = cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, entering,
                                                 nmed)
     opacity = mats[mat, M_OPACITY]
-    new_disp = S_NEW_MDISP if spectral is not None else -1
-    if spectral is not None:
+    if spectral is not None and spectral.on:
         if wave >= 0:
             # a ray of band k: both sides' indices in that band, n_k = I D^x_k
             x = spectral.expo[wave]

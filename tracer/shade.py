@@ -12,7 +12,8 @@ geometry G (`tracer.accel.Geometry`) for shadow rays; both tables' columns are `
 
 import math
 
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from tracer.accel import OFFSET, offset_point, shadow_transmittance  # noqa: F401  (OFFSET: re-exported)
 from tracer.columns import (L_DIR, L_FADE, L_INTENSITY, L_IRRADIANCE, L_KIND, L_POS, M_ALBEDO, M_EMISSION, M_EXP,
@@ -265,48 +266,107 @@ def quadtree_visibility(G, mats, lights, area, li, mode, n, circular, a1x, a1y, 
     return total, rays
 
 
-@njit(**JIT)
-def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, lgrid, shadows,
-                  soft_shadows, env, textures, colours, tri, b1, b2):
-    """Emission + diffuse + highlight at a hit, lights and shadows included.
-
-    n is the shading normal and g the geometric normal, both facing the viewer;
-    v points to the viewer. shadows: None when no light can be occluded (no shadow rays
-    are compiled in). lgrid: the area lights' grid scratch (`tracer.raystack.new_ray_stack`). soft_shadows: None (every light a point or a direction, one shadow
-    ray each: Numba prunes the branch) or `tracer.soft_shadows.SoftShadows`, whose lights with
-    mode > 0 are sampled by `area_light`. env: None, or the environment (`tracer.environment.EnvKernel`), whose
-    unshadowed ambient term rho * Lbar joins the diffuse sum (so it is weighted by opacity, as
-    POV-Ray's ambient is by 1 - transmit). textures: None, or `tracer.textures.TextureData`, with
-    the hit's packed triangle `tri` (-1 for an analytic shape) and barycentrics (b1, b2) to look
-    up the mapped inputs (`tracer.textures.hit_terms`: albedo, highlight, emission, normal). colours:
-    None, or `tracer.vertex_colours.VertexColours`: the albedo interpolated from the triangle's corners
-    (before the texture, which wins). Returns (r, g, b, shadow rays traced).
-    """
-    opacity = mats[mat, M_OPACITY]
+@njit(inline="always", **JIT)
+def hit_material(mats, mat, env, textures, colours, tri, b1, b2, nx, ny, nz):
+    """The shading inputs at a hit on material `mat`: albedo, highlight ks and exponent, emission
+    plus the environment's ambient term, shading normal (11 values). colours
+    (`tracer.vertex_colours.VertexColours`): the albedo interpolated from packed triangle `tri`'s
+    corners at barycentrics (b1, b2) (tri -1: an analytic shape); textures
+    (`tracer.texture_data.TextureData`): the mapped inputs, which win (`tracer.textures.hit_terms`);
+    env (`tracer.environment.EnvKernel`): the unshadowed ambient term rho * Lbar, so it is weighted
+    by opacity as POV-Ray's ambient is by 1 - transmit. Inlined into the integrator with the three
+    steps below, so an effect switched off at run time is a test, not a call."""
     dr = mats[mat, M_EMISSION + 0]
     dg = mats[mat, M_EMISSION + 1]
     db = mats[mat, M_EMISSION + 2]
     ks = mats[mat, M_KS]
     n_exp = mats[mat, M_EXP]
-    ar, ag, ab = mats[mat, M_ALBEDO + 0], mats[mat, M_ALBEDO + 1], mats[mat, M_ALBEDO + 2]
-    if colours is not None:
-        if tri >= 0 and colours.has[tri] != 0:
+    ar, ag, ab = vertex_albedo(colours, tri, b1, b2, mats[mat, M_ALBEDO + 0], mats[mat, M_ALBEDO + 1],
+                               mats[mat, M_ALBEDO + 2])
+    ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz = mapped_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp,
+                                                                 dr, dg, db, nx, ny, nz)
+    dr, dg, db = ambient(env, ar, ag, ab, dr, dg, db)
+    return ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz
+
+
+# The three steps of `hit_material`, one per effect argument, each compiled from the argument's
+# type: nothing for None (the effect is specialised and off), else the effect behind its run-time
+# switch. Overloads because Numba does not prune `is not None` branches of an inlined function.
+
+def vertex_albedo(colours, tri, b1, b2, ar, ag, ab):
+    """The albedo interpolated from triangle `tri`'s corner colours, else (ar, ag, ab) (compiled only)."""
+    raise NotImplementedError("vertex_albedo runs compiled, inside the kernel")
+
+
+def mapped_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz):
+    """The texture-mapped terms of `tracer.textures.hit_terms` where material `mat` has maps, else the
+    terms given (compiled only)."""
+    raise NotImplementedError("mapped_terms runs compiled, inside the kernel")
+
+
+def ambient(env, ar, ag, ab, dr, dg, db):
+    """(dr, dg, db) plus the environment's ambient term rho * Lbar (compiled only)."""
+    raise NotImplementedError("ambient runs compiled, inside the kernel")
+
+
+@overload(vertex_albedo, inline="always")
+def _vertex_albedo(colours, tri, b1, b2, ar, ag, ab):
+    if isinstance(colours, types.NoneType):
+        return lambda colours, tri, b1, b2, ar, ag, ab: (ar, ag, ab)
+
+    def impl(colours, tri, b1, b2, ar, ag, ab):
+        if colours.on and tri >= 0 and colours.has[tri] != 0:
             c = colours.rho[tri]
             b0 = 1.0 - b1 - b2
-            ar = b0 * c[0, 0] + b1 * c[1, 0] + b2 * c[2, 0]
-            ag = b0 * c[0, 1] + b1 * c[1, 1] + b2 * c[2, 1]
-            ab = b0 * c[0, 2] + b1 * c[1, 2] + b2 * c[2, 2]
-    if textures is not None:
-        ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz = hit_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp,
-                                                                  dr, dg, db, nx, ny, nz)
+            return (b0 * c[0, 0] + b1 * c[1, 0] + b2 * c[2, 0], b0 * c[0, 1] + b1 * c[1, 1] + b2 * c[2, 1],
+                    b0 * c[0, 2] + b1 * c[1, 2] + b2 * c[2, 2])
+        return ar, ag, ab
+    return impl
+
+
+@overload(mapped_terms, inline="always")
+def _mapped_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz):
+    if isinstance(textures, types.NoneType):
+        return lambda textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz: (
+            ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz)
+
+    def impl(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz):
+        if tri >= 0 and textures.m_any[mat] != 0:     # hit_terms' own first test, before the call
+            return hit_terms(textures, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz)
+        return ar, ag, ab, ks, n_exp, dr, dg, db, nx, ny, nz
+    return impl
+
+
+@overload(ambient, inline="always")
+def _ambient(env, ar, ag, ab, dr, dg, db):
+    if isinstance(env, types.NoneType):
+        return lambda env, ar, ag, ab, dr, dg, db: (dr, dg, db)
+
+    def impl(env, ar, ag, ab, dr, dg, db):
+        if env.on:
+            return dr + ar * env.mean[0], dg + ag * env.mean[1], db + ab * env.mean[2]
+        return dr, dg, db
+    return impl
+
+
+@njit(**JIT)
+def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, lgrid, shadows,
+                  soft_shadows, ar, ag, ab, ks, n_exp, dr, dg, db):
+    """Emission + diffuse + highlight at a hit, lights and shadows included.
+
+    n is the shading normal and g the geometric normal, both facing the viewer; v points to the
+    viewer; (ar, ag, ab) the albedo, ks and n_exp the highlight, (dr, dg, db) the emission and
+    ambient term (`hit_material`). shadows: False or None when no light can be occluded (no
+    shadow rays). lgrid: the area lights' grid scratch (`tracer.raystack.new_ray_stack`).
+    soft_shadows: None (every light a point or a direction, one shadow ray each: Numba prunes the
+    branch) or `tracer.soft_shadows.SoftShadows`, whose lights with mode > 0 are sampled by
+    `area_light`. Returns (r, g, b, shadow rays traced).
+    """
+    opacity = mats[mat, M_OPACITY]
     spec_r = 0.0
     spec_g = 0.0
     spec_b = 0.0
     n_shadow = 0
-    if env is not None:
-        dr += ar * env.mean[0]
-        dg += ag * env.mean[1]
-        db += ab * env.mean[2]
     for li in range(lights.shape[0]):
         if soft_shadows is not None:
             if soft_shadows.mode[li] > 0:
@@ -338,7 +398,7 @@ def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, 
         ndl = nx * lx + ny * ly + nz * lz
         if ndl <= NDL_MIN:
             continue
-        if shadows is not None:
+        if shadows is not None and shadows:
             side = 1.0 if gx * lx + gy * ly + gz * lz >= 0.0 else -1.0
             ox, oy, oz = offset_point(px, py, pz, gx, gy, gz, err, side)
             n_shadow += 1

@@ -11,8 +11,10 @@ mesh hit, from the textures at the hit's texture coordinates (docs/shading.md, T
 
 then `hit_terms` combines them as `tracer.material_terms` combines the constants.
 
-Why a separate argument: the kernel's specialisation convention (one argument, None when the
-scene has no texture on a mesh with texture coordinates, so that code is pruned at compile time).
+Why a separate argument: a scene with no texture on a mesh with texture coordinates passes
+`textures_off` (every material's `m_any` 0, one dummy texel and triangle), and the kernel looks a
+hit's maps up only where `m_any` says the material has one: a test that costs noise (README,
+"Only the effects a scene calls for"), so textures need no kernel of their own.
 Scale, bias and the clip at 0 are applied to the texels once, by `tracer.texture_data`, so the kernel only
 transforms, wraps and interpolates, and POV-Ray (which interpolates the exported, already scaled
 texels) sees the same numbers. Analytic shapes and meshes without texture coordinates keep the
@@ -26,13 +28,24 @@ import math
 import numpy as np
 from numba import njit
 
-from tracer.columns import T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF
+from tracer.columns import T_COLS, T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF
 from tracer.material_terms import MAX_HIGHLIGHT_EXPONENT, MIN_ROUGHNESS
-from tracer.scene import (MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
+from tracer.scene import (MAP_COUNT, MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
                           WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR)
 # The scene's side (no Numba: pov_export reads it too), re-exported for the kernel's callers.
 from tracer.texture_data import TextureData, kernel_textures, texel_table, used_textures  # noqa: F401
 from tracer.vec import JIT
+
+
+def textures_off(n_materials: int) -> TextureData:
+    """The `textures` argument of a scene without textures: the type of a textured scene's, every
+    material without maps (`m_any` 0), one black texel and one triangle that nothing reads."""
+    return TextureData(
+        pixels=np.zeros((1, 3)), off=np.zeros(1, dtype=np.int64), width=np.ones(1, dtype=np.int64),
+        height=np.ones(1, dtype=np.int64), wrap=np.zeros((1, 2), dtype=np.int32), border=np.zeros((1, 3)),
+        xform=np.eye(2, 3).reshape(1, 6), m_tex=np.full((max(n_materials, 1), MAP_COUNT), -1, dtype=np.int32),
+        m_any=np.zeros(max(n_materials, 1), dtype=np.uint8), m_in=np.zeros((1, T_COLS)),
+        tri_uv=np.zeros((1, 3, 2)), tri_has_uv=np.zeros(1, dtype=np.uint8), tri_tan=np.zeros((1, 3, 6)))
 
 
 @njit(inline="always", **JIT)

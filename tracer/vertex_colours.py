@@ -16,12 +16,15 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+import numpy as np
+
 from tracer.material_terms import albedo_factor
 from tracer.scene import Scene
 
 #: rho (T,3,3) f times the corner colours of every packed triangle; has (T,) uint8: 1 where the
-#: triangle's prototype has corner colours (else its material's albedo stands).
-VertexColours = namedtuple("VertexColours", "rho has")
+#: triangle's prototype has corner colours (else its material's albedo stands); on: False when no
+#: mesh has corner colours (`COLOURS_OFF`: one dummy triangle, never read).
+VertexColours = namedtuple("VertexColours", "rho has on")
 
 
 def has_vertex_colours(scene: Scene) -> bool:
@@ -47,4 +50,9 @@ def kernel_vertex_colours(scene: Scene, packed, force: bool = False, sources: li
         return proto.corner_colours[src] * factor[proto.material[src]][:, None, None]
 
     values, has = per_packed_triangle(scene, packed, sources, rho, (3, 3))
-    return VertexColours(rho=values, has=has)
+    return VertexColours(rho=values, has=has, on=True)
+
+
+def vertex_colours_off() -> VertexColours:
+    """The `colours` argument of a scene without corner colours: switched off, the type of one with them."""
+    return VertexColours(rho=np.zeros((1, 3, 3)), has=np.zeros(1, dtype=np.uint8), on=False)

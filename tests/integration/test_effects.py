@@ -9,7 +9,7 @@ import pytest
 
 from ci.manifest import load_manifest
 from tracer.builder import SceneBuilder, look_at_camera
-from tracer.effects import KERNEL_ARGS, analyse
+from tracer.effects import SPECIALISED, analyse
 from tracer.render import render
 from tracer.scene import Settings
 from usd_io import load_scene
@@ -34,7 +34,7 @@ def test_specialised_kernel_draws_the_all_effects_image(case):
     scene = _small(case)
     auto = render(scene)
     forced = render(scene, all_effects=True)
-    assert forced.effects.forced and set(forced.effects.signature) == set(KERNEL_ARGS)
+    assert forced.effects.forced and set(forced.effects.signature) == set(SPECIALISED)
     assert auto.stats.nonfinite_samples == forced.stats.nonfinite_samples == 0
     scale = max(float(np.max(forced.image)), 1e-300)
     assert np.max(np.abs(auto.image - forced.image)) <= 1e-12 * scale
@@ -65,7 +65,7 @@ def test_a_scene_without_lights_runs_without_shadow_rays_or_secondary_rays():
 def test_forcing_every_effect_on_says_so_and_changes_no_pixel():
     scene = _lonely_ball(lights=True)
     auto, forced = analyse(scene), analyse(scene, force_all=True)
-    assert auto.signature == ("shadows",) and forced.signature == KERNEL_ARGS
+    assert auto.active == ("shadows",) and auto.signature == () and forced.signature == SPECIALISED
     assert forced.depth == scene.settings.max_depth and auto.depth == 0
     reasons = dict((name, why) for name, _, why in forced.reasons)
     assert reasons["refraction"].startswith("forced on (--effects all)")

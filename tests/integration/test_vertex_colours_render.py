@@ -9,6 +9,7 @@ rho = f (b0 c0 + b1 c1 + b2 c2) (docs/shading.md, "Vertex colours").
 import re
 import shutil
 
+import numba
 import numpy as np
 import pytest
 
@@ -80,15 +81,16 @@ def test_analytic_shapes_keep_the_row_albedo():
     np.testing.assert_allclose(image[py, N - px - 1], [0.5 * n_dot_l] * 3, rtol=1e-9)
 
 
-def test_the_argument_is_none_without_corner_colours_so_other_kernels_do_not_change():
+def test_without_corner_colours_the_argument_is_switched_off_in_the_same_kernel():
     plain = _scene(colours=None)
     effects = analyse(plain)
     assert not effects.vertex_colours and "vertex_colours" not in effects.signature
-    assert kernel_args(plain, pack(plain), effects)[KERNEL_ARGS.index("vertex_colours")] is None
+    off = kernel_args(plain, pack(plain), effects)[KERNEL_ARGS.index("vertex_colours")]
     coloured = _scene()
     assert analyse(coloured).vertex_colours
     record = kernel_vertex_colours(coloured, pack(coloured))
     np.testing.assert_array_equal(record.has, [1])
+    assert record.on and not off.on and numba.typeof(off) == numba.typeof(record)
     forced = analyse(plain, force_all=True)                     # --effects all: a neutral record
     neutral = kernel_args(plain, pack(plain), forced)[KERNEL_ARGS.index("vertex_colours")]
     np.testing.assert_array_equal(neutral.has, [0])

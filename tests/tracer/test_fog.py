@@ -13,7 +13,7 @@ import pytest
 
 from tracer.builder import SceneBuilder, look_at_camera
 from tracer.effects import KERNEL_ARGS, analyse, kernel_args
-from tracer.fog import fog_transmittance, kernel_fog
+from tracer.fog import FOG_OFF, fog_transmittance, kernel_fog
 from tracer.pack import pack
 from tracer.render import render
 from tracer.scene import ORTHOGRAPHIC, Atmosphere, SceneError, Settings
@@ -138,11 +138,12 @@ def test_camera_inside_glass_sees_no_fog_until_it_leaves():
     np.testing.assert_allclose(img[H // 2, W // 2], e, rtol=1e-12)
 
 
-def test_fog_off_is_pruned_and_a_neutral_fog_changes_no_pixel():
+def test_fog_off_is_switched_off_and_a_neutral_fog_changes_no_pixel():
     scene, _ = _mirror_scene(None)
     assert kernel_fog(scene, None) is None and not analyse(scene).fog
     plain = render(scene).image
     packed = pack(scene)
+    assert kernel_args(scene, packed, analyse(scene))[KERNEL_ARGS.index("fog")] == FOG_OFF and not FOG_OFF.on
     neutral = kernel_fog(scene, packed, force=True)
     assert neutral is not None and fog_transmittance(neutral, math.inf) == 1.0
     forced = analyse(scene, force_all=True)
