@@ -21,9 +21,10 @@ sees a stratified lens pattern, neighbouring pixels see decorrelated ones (the
 residual noise is fine-grained rather than a repeated pattern), and the image
 is the same on any thread count.
 
-Why a namedtuple argument: the kernel's specialisation convention (one extra argument,
-None when off, so Numba prunes the thin-lens code from every other scene's
-kernel). Orthographic cameras ignore depth of field (a warning names the camera).
+Why a namedtuple argument: one extra argument of two floats; a pinhole camera passes a Lens of
+radius 0, which the kernel tests at run time (noise: README, "Only the effects a scene calls
+for"), so depth of field needs no kernel of its own. Orthographic cameras ignore depth of field
+(a warning names the camera).
 """
 
 from __future__ import annotations

@@ -11,10 +11,10 @@ mesh hit, from the textures at the hit's texture coordinates (docs/shading.md, T
 
 then `hit_terms` combines them as `tracer.material_terms` combines the constants.
 
-Why a separate argument: a scene with no texture on a mesh with texture coordinates passes
-`textures_off` (every material's `m_any` 0, one dummy texel and triangle), and the kernel looks a
-hit's maps up only where `m_any` says the material has one: a test that costs noise (README,
-"Only the effects a scene calls for"), so textures need no kernel of their own.
+Why a separate argument: textures stay specialised (`tracer.effects.SPECIALISED`): a scene with no
+texture on a mesh with texture coordinates passes None, and that code is pruned at compile time.
+Compiled in and switched off (`textures_off`: every material's `m_any` 0), they cost the kernel
+1.9x on a mesh scene (README, "Only the effects a scene calls for").
 Scale, bias and the clip at 0 are applied to the texels once, by `tracer.texture_data`, so the kernel only
 transforms, wraps and interpolates, and POV-Ray (which interpolates the exported, already scaled
 texels) sees the same numbers. Analytic shapes and meshes without texture coordinates keep the

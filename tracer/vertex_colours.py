@@ -1,4 +1,5 @@
-"""Vertex colours, the scene's side: the kernel argument `colours` (None when no mesh has corner colours).
+"""Vertex colours, the scene's side: the kernel argument `colours` (`vertex_colours_off()` when no mesh
+has corner colours: a run-time switch, whose cost is noise, so they need no kernel of their own).
 
 A mesh prototype's `corner_colours` (displayColor per vertex, per face or per face corner) replace
 its triangles' diffuseColor D by the colour interpolated with the hit's barycentrics, so the

@@ -9,9 +9,11 @@ import numba
 import numpy as np
 import pytest
 
+from tracer.builder import SceneBuilder, look_at_camera
 from tracer.effects import KERNEL_ARGS, SPECIALISED, analyse, kernel_args
 from tracer.pack import pack
 from tracer.render import render
+from tracer.scene import Settings
 from usd_io import load_scene
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,6 +25,10 @@ HAS = {"shadows": "whitted", "refraction": "whitted", "fog": "fog", "environment
 
 
 def _scene(name, **kw):
+    if name == "lightless":
+        b = SceneBuilder()
+        b.sphere((0.0, 0.0, 0.0), 1.0, b.material("lamp", emissive=(0.5, 0.4, 0.3)), name="/ball")
+        return b.build(look_at_camera((0.0, 0.0, 5.0), (0.0, 0.0, 0.0)), Settings(32, 24, 1, 5))
     return load_scene(ROOT / "scenes" / f"{name}.usda", **{"width": 32, "height": 24, "spp": 1, **kw}).scene
 
 
@@ -33,7 +39,7 @@ def _arg(scene, name, effects=None):
 
 @pytest.mark.parametrize("name", SWITCHES)
 def test_a_switched_off_effect_has_the_type_of_the_effect_on(name):
-    on_scene, off_scene = _scene(HAS[name]), _scene("prim_mesh")
+    on_scene, off_scene = _scene(HAS[name]), _scene("lightless" if name == "shadows" else "prim_mesh")
     assert getattr(analyse(on_scene), name) and not getattr(analyse(off_scene), name)
     on, off = _arg(on_scene, name), _arg(off_scene, name)
     assert off is not None
