@@ -113,14 +113,14 @@ def kernel_dispersion(scene, packed, force: bool = False):
     if not on and not force:
         return None
     n = scene.settings.spectral_samples
-    m_disp = np.ascontiguousarray(scene.materials.dispersion, dtype=np.float64)
+    m_disp = np.array(scene.materials.dispersion, dtype=np.float64)     # writable: the type of dispersion_off's
     if not on:
         m_disp = np.ones_like(m_disp)
     obj_disp = np.ones(len(packed.obj_kind))
     from tracer.pack import transparent_materials
     for obj, mat in transparent_materials(packed):
         obj_disp[obj] = m_disp[mat]
-    return Spectral(weights=np.ascontiguousarray(band_weights(n)), expo=band_exponents(n),
+    return Spectral(weights=np.array(band_weights(n)), expo=band_exponents(n),
                     m_disp=m_disp, obj_disp=obj_disp, on=True)
 
 

@@ -51,7 +51,7 @@ def kernel_environment(scene, packed=None, force: bool = False):
     if env.texture is None:
         texels, has = np.zeros((1, 1, 3), dtype=np.float32), 0
     else:
-        texels, has = np.ascontiguousarray(env.texture, dtype=np.float32), 1
+        texels, has = np.array(env.texture, dtype=np.float32), 1     # a writable copy: one type for every dome
     return EnvKernel(np.array(env.radiance, dtype=np.float64), texels, has,
                      np.ascontiguousarray(env.rotation.T, dtype=np.float64),
                      np.array(env.mean_radiance, dtype=np.float64), True)

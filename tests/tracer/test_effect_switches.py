@@ -19,7 +19,7 @@ from usd_io import load_scene
 ROOT = Path(__file__).resolve().parents[2]
 SWITCHES = tuple(name for name in KERNEL_ARGS if name not in SPECIALISED)
 #: a suite scene that has each effect on
-HAS = {"shadows": "whitted", "refraction": "whitted", "fog": "fog", "environment": "whitted",
+HAS = {"shadows": "whitted", "refraction": "whitted", "fog": "fog", "environment": "dome",
        "textures": "textured", "depth_of_field": "depth_of_field", "soft_shadows": "soft_sphere_light",
        "dispersion": "prism", "vertex_colours": "mat_vertex_colors"}
 
@@ -46,6 +46,12 @@ def test_a_switched_off_effect_has_the_type_of_the_effect_on(name):
     assert numba.typeof(off) == numba.typeof(on)
 
 
+def test_a_dome_with_a_texture_and_one_without_share_a_type():
+    textured, constant = _arg(_scene("dome"), "environment"), _arg(_scene("whitted"), "environment")
+    assert textured.has_texture == 1 and constant.has_texture == 0
+    assert numba.typeof(textured) == numba.typeof(constant)
+
+
 @pytest.mark.parametrize("name", SPECIALISED)
 def test_a_specialised_effect_is_none_when_off(name):
     off_scene = _scene("prim_mesh")
@@ -56,7 +62,9 @@ def test_a_specialised_effect_is_none_when_off(name):
 def test_the_signature_names_only_the_specialised_effects_that_are_on():
     demo = analyse(_scene("whitted"))
     assert {"shadows", "refraction", "environment"} <= set(demo.active) and demo.signature == ()
-    assert analyse(_scene("prism")).signature == ("dispersion",)
+    assert analyse(_scene("prism")).dispersion and analyse(_scene("prism")).signature == ()
+    assert analyse(_scene("textured")).signature == ("textures",)
+    assert analyse(_scene("soft_sphere_light")).signature == ("soft_shadows",)
     assert analyse(_scene("whitted"), force_all=True).signature == SPECIALISED
 
 
