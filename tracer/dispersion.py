@@ -17,10 +17,12 @@ core/colour/spectral.h) so that both renderers bend every sample the same way:
   over the bands, so white light stays white when nothing disperses.
 
 Why here: the colour science (colour-science) runs once, in Python, outside the kernels; the
-kernel receives only arrays (`Spectral`); a scene without a dispersive transparent material that
-some geometry uses passes `dispersion_off` (`on` False), and the kernel skips the spectral
-bookkeeping at run time, which costs noise (README, "Only the effects a scene calls for"), so
-dispersion needs no kernel of its own (docs/shading.md, "Dispersion").
+kernel receives only arrays (`Spectral`), and only when the scene has a dispersive transparent
+material that some geometry uses. Otherwise the argument is None and Numba compiles the kernel
+without any of the spectral code (docs/shading.md, "Dispersion"): dispersion stays specialised
+(`tracer.effects.SPECIALISED`), since its four arrays would ride on every sample's and every
+scatter's call (README, "Only the effects a scene calls for"). `dispersion_off` is its switched-off
+form, which `benchmarks/effect_switches.py` measures.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ KERNEL_ARGS = ("shadows", "refraction", "fog", "environment", "textures", "depth
 #: one kernel in the on-disk cache. Every other effect is a run-time switch: off, its argument is a
 #: value of the same type that says so (`on` False, or data that selects nothing), so scenes with
 #: and without it share one kernel. Chosen by measurement (README, "Only the effects a scene calls for").
-SPECIALISED = ("textures", "soft_shadows")
+SPECIALISED = ("textures", "soft_shadows", "dispersion")
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ consistent with the geometry: a crossing that enters a listed shape or leaves an
 stack stays balanced (docs/robustness.md, "Nested dielectrics"). Meshes, which may be open or wound
 either way, keep POV-Ray's membership rule.
 
-Dispersion (`spectral`, `tracer.dispersion`; None = pruned, `on` False = off at run time): a ray carries white
+Dispersion (`spectral`, `tracer.dispersion`; None = pruned, or `on` False = off at run time): a ray carries white
 light (band -1) until it crosses a transparent interface whose two sides have different dispersions
 D (POV-Ray's rule); there it splits into one child per band k, with weight w c_k T_k and band k's
 index on both sides (n_k = I D^x_k); the split's reflected ray stays white, with weight

@@ -62,7 +62,7 @@ def test_a_specialised_effect_is_none_when_off(name):
 def test_the_signature_names_only_the_specialised_effects_that_are_on():
     demo = analyse(_scene("whitted"))
     assert {"shadows", "refraction", "environment"} <= set(demo.active) and demo.signature == ()
-    assert analyse(_scene("prism")).dispersion and analyse(_scene("prism")).signature == ()
+    assert analyse(_scene("prism")).signature == ("dispersion",)
     assert analyse(_scene("textured")).signature == ("textures",)
     assert analyse(_scene("soft_sphere_light")).signature == ("soft_shadows",)
     assert analyse(_scene("whitted"), force_all=True).signature == SPECIALISED
