@@ -18,8 +18,11 @@ core/colour/spectral.h) so that both renderers bend every sample the same way:
 
 Why here: the colour science (colour-science) runs once, in Python, outside the kernels; the
 kernel receives only arrays (`Spectral`), and only when the scene has a dispersive transparent
-material that some geometry uses. Otherwise the kernel argument is None and Numba compiles the
-kernel without any of the spectral code (docs/shading.md, "Dispersion").
+material that some geometry uses. Otherwise the argument is None and Numba compiles the kernel
+without any of the spectral code (docs/shading.md, "Dispersion"): dispersion stays specialised
+(`tracer.effects.SPECIALISED`), since its four arrays would ride on every sample's and every
+scatter's call (README, "Only the effects a scene calls for"). `dispersion_off` is its switched-off
+form, which `benchmarks/effect_switches.py` measures.
 """
 
 from __future__ import annotations
@@ -43,8 +46,8 @@ DISPERSION_EPSILON = 1.0e-10
 #: weights (N,3) colour c_k of each band; expo (N,) x_k, the exponent of D in n_k = I D^x_k;
 #: m_disp (M,) each material's D; obj_disp (objects,) the D of each object's transparent material
 #: (for camera rays that start inside glass; a mesh: its first transparent triangle's, as
-#: `tracer.pack.transparent_materials` finds it).
-Spectral = namedtuple("Spectral", "weights expo m_disp obj_disp")
+#: `tracer.pack.transparent_materials` finds it); on: False when no ray disperses (`dispersion_off`).
+Spectral = namedtuple("Spectral", "weights expo m_disp obj_disp on")
 
 
 def band_wavelengths(n: int) -> np.ndarray:
@@ -112,12 +115,19 @@ def kernel_dispersion(scene, packed, force: bool = False):
     if not on and not force:
         return None
     n = scene.settings.spectral_samples
-    m_disp = np.ascontiguousarray(scene.materials.dispersion, dtype=np.float64)
+    m_disp = np.array(scene.materials.dispersion, dtype=np.float64)     # writable: the type of dispersion_off's
     if not on:
         m_disp = np.ones_like(m_disp)
     obj_disp = np.ones(len(packed.obj_kind))
     from tracer.pack import transparent_materials
     for obj, mat in transparent_materials(packed):
         obj_disp[obj] = m_disp[mat]
-    return Spectral(weights=np.ascontiguousarray(band_weights(n)), expo=band_exponents(n),
-                    m_disp=m_disp, obj_disp=obj_disp)
+    return Spectral(weights=np.array(band_weights(n)), expo=band_exponents(n),
+                    m_disp=m_disp, obj_disp=obj_disp, on=True)
+
+
+def dispersion_off(scene, packed) -> Spectral:
+    """The `spectral` argument switched off, the type of a dispersive scene's: no bands (the ray
+    stack keeps its size), every D = 1, and no colour science imported."""
+    return Spectral(weights=np.zeros((0, 3)), expo=np.zeros(0), m_disp=np.ones(len(scene.materials)),
+                    obj_disp=np.ones(len(packed.obj_kind)), on=False)
