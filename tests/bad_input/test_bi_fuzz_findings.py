@@ -155,9 +155,10 @@ REPRODUCERS = [
     pytest.param("fuzz_distant_light_huge_bounds.usda", id="distant-light-huge-bounds"),
     pytest.param("fuzz_povray_half_overflow.usda", id="povray-half-overflow"),
     pytest.param("fuzz_distant_light_direction_overflow.usda", id="distant-light-direction-overflow"),
-    pytest.param("fuzz_bounds_overflow.usda", id="shape-bounds-overflow", marks=pytest.mark.xfail(
-        strict=True, reason="tracer/pack.py _world_bounds (core, not changed here) overflows with a NumPy "
-                            "RuntimeWarning on this stage's shapes (a Cylinder of radius 3.5e38 among them)")),
+    # was a NumPy overflow warning in the packing's zero-area test (tracer/meshfacts.py) on this stage's
+    # huge coordinates (a Cylinder of radius 3.5e38 among them); the packing's compiled pass
+    # (tracer/meshpack.py) computes the same mask without numpy's warning
+    pytest.param("fuzz_bounds_overflow.usda", id="shape-bounds-overflow"),
 ]
 
 
