@@ -140,8 +140,8 @@ def xform_row(m, k, c, x, y, z, w):
 def hit_triangle_row(v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tmax):
     """`tracer.intersect.watertight_bounded` on row `tri` of v (T, 9): (t, b1, b2, delta_t), t = INF
     for a miss (callers that need no bound drop delta_t, and the compiler with it)."""
-    return watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[tri, 0], v[tri, 1], v[tri, 2], v[tri, 3], v[tri, 4],
-                      v[tri, 5], v[tri, 6], v[tri, 7], v[tri, 8], tmin, tmax)
+    return watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[tri, 0], v[tri, 1], v[tri, 2], v[tri, 3],
+                              v[tri, 4], v[tri, 5], v[tri, 6], v[tri, 7], v[tri, 8], tmin, tmax)
 
 
 @njit(**JIT)
@@ -232,8 +232,9 @@ def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, s
 @njit(**JIT)
 def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
     """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2, delta_t);
-    object -1 = miss; delta_t bounds the error of a triangle hit's t (INF for an analytic shape). Mesh instances move the ray into object space (unnormalised direction, so t
-    is shared) and walk their prototype's BLAS. `stack`: `new_traversal_stack()` scratch."""
+    object -1 = miss; delta_t bounds the error of a triangle hit's t (INF for an analytic shape).
+    Mesh instances move the ray into object space (unnormalised direction, so t is shared) and walk
+    their prototype's BLAS. `stack`: `new_traversal_stack()` scratch."""
     nodes, order, inst = G.nodes, G.order, G.inst
     best_t = tmax
     best_obj = -1
@@ -428,9 +429,10 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
     from, then through the transform (`world_error`): |p| in object space for analytic shapes
     (reprojected). A triangle's point is the barycentric one, whose error scale is the triangle's
     largest vertex coordinates, or o + t d, whose scale is the ray's and t's bound dt, which the
-    traversal returned with the hit (`tracer.intersect.point_on_ray`), whichever is smaller: on a triangle far larger than the part that is hit the barycentric point
-    is off by ulps of its vertices, and the image, the offsets and the shadows would change with the
-    triangle's size (docs/robustness.md, "Hit points on big triangles").
+    traversal returned with the hit (`tracer.intersect.point_on_ray`), whichever is smaller: on a
+    triangle far larger than the part that is hit the barycentric point is off by ulps of its
+    vertices, and the image, the offsets and the shadows would change with the triangle's size
+    (docs/robustness.md, "Hit points on big triangles").
     """
     inst = G.inst
     lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)

@@ -9,8 +9,8 @@ q-form roots for spheres; the same stable forms for the cylinder side; the
 Woop-Benthin-Wald watertight test for triangles; inclusive slab tests for boxes.
 Hit points on analytic shapes are reprojected onto the surface (not o + t*d) so the error bound the
 spawned-ray offset assumes holds; on a triangle the point is either the barycentric one or o + t d
-(`point_on_ray`), whichever has the smaller error bound (`tracer.accel.surface`). Every routine returns `INF` for a miss and
-never divides by zero or takes the root of a negative number.
+(`point_on_ray`), whichever has the smaller error bound (`tracer.accel.surface`). Every routine
+returns `INF` for a miss and never divides by zero or takes the root of a negative number.
 
 Each `hit_*` returns (t, part): part tells `surface` which face, cap or side was hit.
 """
@@ -301,26 +301,19 @@ def ray_shear(dx, dy, dz):
 
 @njit(**JIT)
 def hit_triangle(ox, oy, oz, kx, ky, kz, sx, sy, sz, v, tmin, tmax):
-    """Watertight ray-triangle test (`watertight`) on the (3,3) vertices v: (t, b1, b2)."""
-    return watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[0, 0], v[0, 1], v[0, 2], v[1, 0], v[1, 1], v[1, 2],
-                      v[2, 0], v[2, 1], v[2, 2], tmin, tmax)
-
-
-@njit(inline="always", **JIT)
-def watertight(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, tmin, tmax):
-    """Watertight ray-triangle test (Woop, Benthin, Wald 2013) on vertices p0, p1, p2, with the ray's
-    `ray_shear` constants. Returns (t, b1, b2): barycentrics of vertices 1 and 2 (vertex 0 has
-    1 - b1 - b2), t = INF for a miss. The one implementation: the kernel's triangle rows
-    (`tracer.accel.hit_triangle_row`) and `hit_triangle` both call it (through `watertight_bounded`).
-    """
-    t, b1, b2, _ = watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z,
-                                      p2x, p2y, p2z, tmin, tmax)
+    """`watertight_bounded` on the (3,3) vertices v: (t, b1, b2)."""
+    t, b1, b2, _ = watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[0, 0], v[0, 1], v[0, 2], v[1, 0],
+                                      v[1, 1], v[1, 2], v[2, 0], v[2, 1], v[2, 2], tmin, tmax)
     return t, b1, b2
 
 
 @njit(inline="always", **JIT)
 def watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z, tmin, tmax):
-    """`watertight` with its error bound: (t, b1, b2, delta_t), delta_t >= |t - exact t| (INF for a miss).
+    """Watertight ray-triangle test (Woop, Benthin, Wald 2013) on vertices p0, p1, p2, with the ray's
+    `ray_shear` constants, and its error bound: (t, b1, b2, delta_t), b1 and b2 the barycentrics of
+    vertices 1 and 2 (vertex 0 has 1 - b1 - b2), delta_t >= |t - exact t|; t = delta_t = INF for a
+    miss. The one implementation: the kernel's triangle rows (`tracer.accel.hit_triangle_row`) and
+    `hit_triangle` both call it.
 
     A hit is accepted only if t is conservatively positive: t > deltaT, pbrt-v4's bound on the
     rounding error of t (t is the barycentric mean of the vertices' sheared z, so far or long
@@ -385,4 +378,3 @@ def point_on_ray(ox, oy, oz, dx, dy, dz, t, delta_t):
     k = delta_t / GAMMA4
     return (px, py, pz, abs(ox) + abs(t * dx) + abs(dx) * k, abs(oy) + abs(t * dy) + abs(dy) * k,
             abs(oz) + abs(t * dz) + abs(dz) * k)
-

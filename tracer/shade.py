@@ -103,7 +103,8 @@ def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx
     terms, and vis, the mean transmittance of the N^2 shadow rays, scales the light as a whole, as
     POV-Ray's full area lighting does (trace.cpp ComputeFullAreaDiffuseLight). With
     area.adaptive[li] >= 0 the transmittance is POV-Ray's adaptive quad-tree (`quadtree_visibility`)
-    instead; lgrid is its scratch.
+    instead. lgrid: the light-grid scratch, which keeps each sample's direction and distance from
+    the shading loop for its shadow ray (`sample_rows`), and the quad-tree's cache and stack.
     """
     mode = area.mode[li]
     n = area.n[li]
@@ -167,7 +168,8 @@ def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx
         if mode != AREA_DISTANT:
             fd = lights[li, L_FADE]
             csum /= 2.0 * math.pi * fd * fd
-        vis_mean, n_rays = quadtree_visibility(G, mats, area, li, n, px, py, pz, gx, gy, gz, err, stack, lgrid, csum)
+        vis_mean, n_rays = quadtree_visibility(G, mats, area, li, n, px, py, pz, gx, gy, gz, err, stack, lgrid,
+                                               csum)
         w = vis_mean / (n * n)
         return cr * dsum * w, cg * dsum * w, cb * dsum * w, cr * sr * w, cg * sg * w, cb * sb * w, n_rays
     # the shadow: every sample of the grid, whatever its shading (POV-Ray's quad-tree average,
