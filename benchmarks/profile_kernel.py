@@ -12,6 +12,9 @@ on-disk cache keeps no object to read, so the run compiles into a fresh, tempora
 30-60 s) before it profiles. Functions marked inline="always" are part of their callers' rows.
 
 Prints the machine and a markdown table: function, share of the render threads' samples.
+`--annotate NAME` (a function's short name, e.g. tracer.kernel.trace_sample) also prints its
+hottest instructions: the samples' offsets into the function, matched to objdump's disassembly of
+the compiled object, each with the instructions before it (where a call's arguments are set up).
 """
 
 from __future__ import annotations
@@ -60,19 +63,59 @@ def elf_functions(obj: bytes) -> list[tuple[str, int]]:
     return out
 
 
-def write_perf_map(dispatchers) -> Path:
-    """/tmp/perf-<pid>.map for every compiled overload of `dispatchers` (freshly compiled ones)."""
+def write_perf_map(dispatchers) -> tuple[Path, dict]:
+    """/tmp/perf-<pid>.map for every compiled overload of `dispatchers` (freshly compiled ones), and
+    {symbol: compiled object bytes} for `annotate`."""
     rows = set()
+    objects = {}
     for disp in dispatchers:
         for cres in disp.overloads.values():
             lib = cres.library
-            for name, size in elf_functions(lib._get_compiled_object()):
+            obj = lib._get_compiled_object()
+            for name, size in elf_functions(obj):
                 addr = lib.get_pointer_to_function(name)
                 if addr:
                     rows.add((addr, size, name))
+                    objects[name] = obj
     path = Path(f"/tmp/perf-{os.getpid()}.map")
     path.write_text("".join(f"{a:x} {s:x} {n}\n" for a, s, n in sorted(rows)))
-    return path
+    return path, objects
+
+
+def annotate(data: Path, objects: dict, short: str, top: int, context: int = 6) -> str:
+    """The hottest instructions of the function named `short`: perf's sample offsets into it, matched
+    to objdump's disassembly of its compiled object (addresses are the symbol's value + offset)."""
+    symbols = [s for s in objects if short_name(s) == short]
+    if not symbols:
+        return f"\nno compiled function named {short}"
+    sym = symbols[0]
+    rep = subprocess.run(["perf", "script", "-i", str(data), "--comms", "whitted-tiles", "--no-demangle",
+                          "-F", "ip,sym,symoff"],
+                         capture_output=True, text=True, check=True)
+    offsets = Counter()
+    for line in rep.stdout.splitlines():
+        m = re.search(r"(\S+)\+0x([0-9a-f]+)\s*$", line)
+        if m and m.group(1) == sym:
+            offsets[int(m.group(2), 16)] += 1
+    if not offsets:     # perf's output is not what was expected: show it
+        return "\n".join(["", f"no samples of {sym} in perf script's output, which begins:"]
+                         + rep.stdout.splitlines()[:5])
+    with tempfile.NamedTemporaryFile(suffix=".o") as f:
+        f.write(objects[sym])
+        f.flush()
+        dis = subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-M", "intel", f"--disassemble={sym}",
+                              f.name], capture_output=True, text=True, check=True).stdout
+    lines = [m for m in (re.match(r"\s*([0-9a-f]+):\s*(.*)", ln) for ln in dis.splitlines()) if m]
+    base = int(lines[0].group(1), 16) if lines else 0
+    index = {int(m.group(1), 16) - base: k for k, m in enumerate(lines)}
+    total = sum(offsets.values())
+    out = [f"\n## {short}: {total} samples, {len(lines)} instructions; hottest {top}\n"]
+    for off, n in offsets.most_common(top):
+        k = index.get(off)
+        out.append(f"--- +0x{off:x}: {n} samples ({100.0 * n / max(total, 1):.1f} %)")
+        if k is not None:
+            out.extend(f"    {m.group(1)}: {m.group(2)}" for m in lines[max(0, k - context):k + 1])
+    return "\n".join(out)
 
 
 def short_name(symbol: str) -> str:
@@ -89,10 +132,9 @@ def short_name(symbol: str) -> str:
     return ".".join(parts) or symbol
 
 
-def profile(pid_dir: Path, seconds_fn) -> Counter:
-    """Run seconds_fn() under `perf record` attached to this process; samples per symbol of the
-    render threads."""
-    data = pid_dir / "perf.data"
+def profile(data: Path, seconds_fn) -> Counter:
+    """Run seconds_fn() under `perf record` attached to this process, into `data`; samples per
+    symbol of the render threads."""
     rec = subprocess.Popen(["perf", "record", "-e", "cpu-clock", "-F", "2999", "-p", str(os.getpid()),
                             "-o", str(data)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(1.0)                        # perf attaches
@@ -120,6 +162,7 @@ def main() -> int:
     ap.add_argument("--renders", type=int, default=4)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--top", type=int, default=20)
+    ap.add_argument("--annotate", metavar="NAME", help="also print this function's hottest instructions")
     a = ap.parse_args()
     if shutil.which("perf") is None:
         print("perf is not installed (Debian: linux-perf)", file=sys.stderr)
@@ -134,11 +177,13 @@ def main() -> int:
     first = render(scene)
     print(f"machine: {machine()}\ncompiled in a fresh cache: {time.perf_counter() - t0:.1f} s; "
           f"effects {', '.join(first.effects.active) or 'none'}")
-    perf_map = write_perf_map([kernel.render_tiles])
+    perf_map, objects = write_perf_map([kernel.render_tiles])
     traces = []
     with tempfile.TemporaryDirectory() as tmp:
-        counts = profile(Path(tmp), lambda: traces.extend(render(scene).stats.trace_seconds
-                                                          for _ in range(a.renders)))
+        data = Path(tmp) / "perf.data"
+        counts = profile(data, lambda: traces.extend(render(scene).stats.trace_seconds
+                                                     for _ in range(a.renders)))
+        hottest = annotate(data, objects, a.annotate, a.top) if a.annotate else ""
     perf_map.unlink(missing_ok=True)
     shutil.rmtree(_CACHE, ignore_errors=True)
     total = sum(counts.values())
@@ -147,6 +192,7 @@ def main() -> int:
     print("| function | share of the render threads' samples |\n|---|---|")
     for name, n in counts.most_common(a.top):
         print(f"| `{name}` | {100.0 * n / total:.1f} % |")
+    print(hottest)
     return 0
 
 

@@ -161,7 +161,7 @@ def naive_kernel():
                                 "transmitted_ray": shade.transmitted_ray})
     kernel = _copy("kernel", {"closest_hit": accel.closest_hit, "surface": accel.surface,
                               "local_shading": shade.local_shading, "scatter": scatter.scatter})
-    # render_tiles, render_pixel and trace_sample are looked up from the copy's own globals
+    # render_tiles, stratified_tile, adaptive_tile and trace_samples are looked up from the copy's own globals
     return kernel
 
 

@@ -1,6 +1,7 @@
 """The integrator and the render loop: camera rays, then a Whitted ray tree per sample on an explicit stack.
 
-`trace_sample` is the integrator, in the manner of pbrt's WhittedIntegrator::Li: pop a ray, find its
+`trace_samples` is the integrator, in the manner of pbrt's WhittedIntegrator::Li, over a batch of
+camera rays (a call per sample cost a third of a textured scene's time): pop a ray, find its
 closest hit (`tracer.accel`), apply the fog of its segment (`tracer.fog`), return the environment
 for an escaping ray (`tracer.environment`), shade the hit with its lights and shadows
 (`tracer.shade`), and push what the hit sends on (`tracer.scatter`). The stack (`tracer.raystack`)
@@ -17,7 +18,7 @@ Each call makes its scratch (ray stack, traversal stack) once. Not `prange`: a p
 Invariants checked on every sample and counted (docs/robustness.md, "Invariants"): a sample that is
 NaN or infinite is dropped; a scattering event whose children carry more weight than the ray that
 caused it is an energy gain; a ray with a zero or non-finite direction is never traced.
-`trace_ray` runs the very same `trace_sample` for one ray and returns the whole ray tree (tests).
+`trace_ray` runs the very same `trace_samples` for one ray and returns the whole ray tree (tests).
 
 Fog (`fog` argument; `on` False skips it): POV-Ray's constant fog applies to every ray segment, camera,
 reflected and refracted, outside transparent objects (a ray whose media list is empty). On the
@@ -63,90 +64,107 @@ LOG_FIELDS = L_WAVE + 1
 #: Tile edge in pixels: small enough that two threads finish an uneven image together, large enough
 #: that a tile's scratch (made once per tile) is noise.
 TILE = 16
+#: Camera-ray batch (`trace_samples`) columns: origin, direction, the camera media set it starts in.
+CR_O, CR_D, CR_MEDIA = 0, 3, 6
+CR_COLS = 7
+#: Most camera rays one `trace_samples` call traces: a 16 x 16 tile at 4 spp, or a part of a tile;
+#: the stop flag is read before every batch, so a batch must stay short (~1 ms a thousand rays).
+BATCH = 1024
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, counters, shadows, refraction, fog, env,
-                 textures, soft_shadows, spectral, cm, ms, log, colours):
-    """Radiance (r, g, b) along one camera ray: the whole Whitted tree.
+def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows, refraction, fog, env,
+                  textures, soft_shadows, spectral, cm, out, log, colours):
+    """Radiance (r, g, b) into out[k] along camera ray cam_rays[k] (`CR_*` columns), k < n: the
+    whole Whitted tree of each, one after another.
 
-    G, mats, lights: `tracer.records`; st: `tracer.raystack.new_ray_stack` scratch; counters: the
-    tile's row; cm, ms: the camera ray starts inside set ms of cm (`tracer.pack.CameraMedia`).
-    shadows ... colours: the effect arguments (None, or switched at run time). log: None in the
-    render loop (pruned), or (K, LOG_FIELDS) rows for the first K rays popped (`trace_ray`).
+    One call traces a batch (a tile's samples, `render_tiles`) because a call is not free: this
+    function's ~45 array arguments cost their argument copies and a reference-count call each per
+    call (measured with benchmarks/profile_kernel.py --annotate: a third of a textured scene's time
+    when it was called per sample). G, mats, lights: `tracer.records`; st:
+    `tracer.raystack.new_ray_stack` scratch; counters: the tile's row; cm: the camera rays' media
+    (`tracer.pack.CameraMedia`), ray k starting inside set cam_rays[k, CR_MEDIA]. shadows ... colours:
+    the effect arguments (None, or switched at run time). log: None in the render loop (pruned), or
+    (K, LOG_FIELDS) rows for the first K rays popped (`trace_ray`).
     """
     rays, scratch, stack, lgrid = st
-    rr = 0.0
-    rg = 0.0
-    rb = 0.0
-    nmed = cm.nmedia[ms]
-    for k in range(MAX_MEDIA):
-        scratch[S_MEDIA, k] = cm.media[ms, k]
-        scratch[S_MIOR, k] = cm.mior[ms, k]
-        if spectral is not None and spectral.on:
-            scratch[S_MDISP, k] = spectral.obj_disp[int(cm.media[ms, k])] if k < nmed else 1.0
-    disp = -1                # the scratch row of the rays' dispersions: -1 without dispersion
-    if spectral is not None and spectral.on:
-        disp = S_MDISP
-    sp = push(rays, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, scratch, S_MEDIA, nmed, -4 + KIND_CAMERA, -1,
-              disp, counters)
-    if sp > 0:
-        counters[C_SECONDARY] -= 1   # the camera ray is counted apart
     n_log = 0
-    while sp > 0:
-        sp -= 1
-        ox, oy, oz = rays[sp, R_O], rays[sp, R_O + 1], rays[sp, R_O + 2]
-        dx, dy, dz = rays[sp, R_D], rays[sp, R_D + 1], rays[sp, R_D + 2]
-        wr, wg, wb = rays[sp, R_W], rays[sp, R_W + 1], rays[sp, R_W + 2]
-        depth = int(rays[sp, R_DEPTH])
-        tag = int(rays[sp, R_TAG])
-        wave = int(rays[sp, R_WAVE])
-        nmed = pop_media(rays, sp, scratch, disp >= 0)
-        t, obj, part, b1, b2, dt = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
-        row = -1
-        if log is not None and n_log < log.shape[0]:
-            row = n_log
-            n_log += 1
-            _log_ray(log, row, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, nmed, obj, t, tag, wave, scratch)
-        if fog is not None and fog.on and nmed == 0:
-            # the segment [origin, hit] (or to infinity) lies outside every transparent object
-            rr, rg, rb, wr, wg, wb = fog_segment(fog, t, obj >= 0, rr, rg, rb, wr, wg, wb)
-        if obj < 0:
-            if env is not None and env.on:   # the ray escapes: the environment's radiance (else black)
-                er, eg, eb = env_radiance(env, dx, dy, dz)
-                rr += wr * er
-                rg += wg * eg
-                rb += wb * eb
-            continue
-        px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt)
-        entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
-        # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
-        # interpolated normal itself, so a smooth normal can disagree with the geometric side)
-        if gx * dx + gy * dy + gz * dz > 0.0:
-            gx, gy, gz = -gx, -gy, -gz
-        if nx * dx + ny * dy + nz * dz > 0.0:
-            nx, ny, nz = -nx, -ny, -nz
-        is_mesh = int(G.inst[obj, I_KIND]) == MESH_OBJECT
-        ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz = hit_material(mats, mat, env, textures, colours,
-                                                                     part if is_mesh else -1, b1, b2, nx, ny, nz)
-        lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
-                                         err, stack, lgrid, shadows, soft_shadows, ar, ag, ab, ks, n_exp, er, eg, eb)
-        counters[C_SHADOW] += n_sh
-        rr += wr * lr
-        rg += wg * lg
-        rb += wb * lb
-        if log is not None and row >= 0:
-            log[row, L_G], log[row, L_G + 1], log[row, L_G + 2] = gx, gy, gz
-            log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
-        if depth >= max_depth:
-            continue
-        sp, eta, fres = scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat, entering,
-                                px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb, depth, nmed, wave,
-                                4 * row)
-        if log is not None and row >= 0:
-            log[row, L_ETA] = eta
-            log[row, L_FRESNEL] = fres
-    return rr, rg, rb
+    for k in range(n):
+        ox, oy, oz = cam_rays[k, CR_O], cam_rays[k, CR_O + 1], cam_rays[k, CR_O + 2]
+        dx, dy, dz = cam_rays[k, CR_D], cam_rays[k, CR_D + 1], cam_rays[k, CR_D + 2]
+        ms = int(cam_rays[k, CR_MEDIA])
+        rr = 0.0
+        rg = 0.0
+        rb = 0.0
+        nmed = cm.nmedia[ms]
+        for q in range(MAX_MEDIA):
+            scratch[S_MEDIA, q] = cm.media[ms, q]
+            scratch[S_MIOR, q] = cm.mior[ms, q]
+            if spectral is not None and spectral.on:
+                scratch[S_MDISP, q] = spectral.obj_disp[int(cm.media[ms, q])] if q < nmed else 1.0
+        disp = -1                # the scratch row of the rays' dispersions: -1 without dispersion
+        if spectral is not None and spectral.on:
+            disp = S_MDISP
+        sp = push(rays, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, scratch, S_MEDIA, nmed, -4 + KIND_CAMERA, -1,
+                  disp, counters)
+        if sp > 0:
+            counters[C_SECONDARY] -= 1   # the camera ray is counted apart
+        while sp > 0:
+            sp -= 1
+            ox, oy, oz = rays[sp, R_O], rays[sp, R_O + 1], rays[sp, R_O + 2]
+            dx, dy, dz = rays[sp, R_D], rays[sp, R_D + 1], rays[sp, R_D + 2]
+            wr, wg, wb = rays[sp, R_W], rays[sp, R_W + 1], rays[sp, R_W + 2]
+            depth = int(rays[sp, R_DEPTH])
+            tag = int(rays[sp, R_TAG])
+            wave = int(rays[sp, R_WAVE])
+            nmed = pop_media(rays, sp, scratch, disp >= 0)
+            t, obj, part, b1, b2, dt = closest_hit(G, ox, oy, oz, dx, dy, dz, 0.0, math.inf, stack)
+            row = -1
+            if log is not None and n_log < log.shape[0]:
+                row = n_log
+                n_log += 1
+                _log_ray(log, row, ox, oy, oz, dx, dy, dz, wr, wg, wb, depth, nmed, obj, t, tag, wave, scratch)
+            if fog is not None and fog.on and nmed == 0:
+                # the segment [origin, hit] (or to infinity) lies outside every transparent object
+                rr, rg, rb, wr, wg, wb = fog_segment(fog, t, obj >= 0, rr, rg, rb, wr, wg, wb)
+            if obj < 0:
+                if env is not None and env.on:   # the ray escapes: the environment's radiance (else black)
+                    er, eg, eb = env_radiance(env, dx, dy, dz)
+                    rr += wr * er
+                    rg += wg * eg
+                    rb += wb * eb
+                continue
+            px, py, pz, gx, gy, gz, nx, ny, nz, mat, err = surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt)
+            entering = gx * dx + gy * dy + gz * dz < 0.0     # against the outward geometric normal
+            # double-sided: each normal is turned to face the incoming ray on its own (POV-Ray turns the
+            # interpolated normal itself, so a smooth normal can disagree with the geometric side)
+            if gx * dx + gy * dy + gz * dz > 0.0:
+                gx, gy, gz = -gx, -gy, -gz
+            if nx * dx + ny * dy + nz * dz > 0.0:
+                nx, ny, nz = -nx, -ny, -nz
+            is_mesh = int(G.inst[obj, I_KIND]) == MESH_OBJECT
+            ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz = hit_material(mats, mat, env, textures, colours,
+                                                                         part if is_mesh else -1, b1, b2, nx, ny, nz)
+            lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
+                                             err, stack, lgrid, shadows, soft_shadows, ar, ag, ab, ks, n_exp, er, eg, eb)
+            counters[C_SHADOW] += n_sh
+            rr += wr * lr
+            rg += wg * lg
+            rb += wb * lb
+            if log is not None and row >= 0:
+                log[row, L_G], log[row, L_G + 1], log[row, L_G + 2] = gx, gy, gz
+                log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
+            if depth >= max_depth:
+                continue
+            sp, eta, fres = scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat, entering,
+                                    px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb, depth, nmed, wave,
+                                    4 * row)
+            if log is not None and row >= 0:
+                log[row, L_ETA] = eta
+                log[row, L_FRESNEL] = fres
+        out[k, 0] = rr
+        out[k, 1] = rg
+        out[k, 2] = rb
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -176,7 +194,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
                  stop):
     """Render tiles [tile0, tile1) of rows [row0, row1) into image (H, W, 3) float64; counters
     (tiles, N_COUNTERS) int64, one row per tile (`tile_count`), so no two threads share a row.
-    stop (1,) int64: read before every pixel; non-zero returns at once (a cancelled render, whose
+    stop (1,) int64: read before every batch of camera rays; non-zero returns at once (a cancelled render, whose
     image is then incomplete: `tracer.render.run_kernel` raises).
 
     G, mats, lights, cam: the records (`tracer.records`); cm: the camera rays' media
@@ -201,6 +219,11 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
     corners = np.empty(((TILE + 1) * (TILE + 1), 7))     # adaptive: a tile's pixel corners
     buf = np.empty((n_lat * n_lat, 7))                    # adaptive: one pixel's lattice
     quads = np.empty((3 * MAX_AA_DEPTH + 4, 4), dtype=np.int64)
+    n_batch = max(BATCH, corners.shape[0])
+    batch_owner = np.empty((n_batch, CR_COLS))            # a batch's camera rays,
+    out_owner = np.empty((n_batch, 3))                    # their radiance,
+    acc_owner = np.empty((TILE * TILE, 3))                # and the tile's pixel sums
+    batch, out, acc = borrowed(batch_owner), borrowed(out_owner), borrowed(acc_owner)
     G, mats, lights, cam, cm = borrowed(G), borrowed(mats), borrowed(lights), borrowed(cam), borrowed(cm)
     fog, env, textures, lens = borrowed(fog), borrowed(env), borrowed(textures), borrowed(lens)
     soft_shadows, spectral, colours = borrowed(soft_shadows), borrowed(spectral), borrowed(colours)
@@ -216,44 +239,108 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
         y_end = min(row0 + (ty + 1) * TILE, row1)
         x_end = min((tx + 1) * TILE, width)
         if aa is not None:
-            if not adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
+            done = adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
                                  soft_shadows, spectral, aa, width, height, max_depth, tx * TILE, row0 + ty * TILE,
-                                 x_end, y_end, image, split, st, cnt, corners, buf, quads, stop, colours):
-                return
+                                 x_end, y_end, image, split, st, cnt, corners, buf, quads, batch, out, stop, colours)
         else:
-            for y in range(row0 + ty * TILE, y_end):
-                for x in range(tx * TILE, x_end):
-                    if stop[0] != 0:
-                        return
-                    r, g, b = render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
-                                           soft_shadows, spectral, width, height, n_sub, max_depth, x, y, st, cnt,
-                                           colours)
-                    image[y, x, 0] = r
-                    image[y, x, 1] = g
-                    image[y, x, 2] = b
+            done = stratified_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
+                                   soft_shadows, spectral, width, height, n_sub, max_depth, tx * TILE,
+                                   row0 + ty * TILE, x_end, y_end, image, st, cnt, batch, out, acc, stop, colours)
+        if not done:
+            return
         for c in range(N_COUNTERS):
             counters[k, c] = cnt[c]
     keep_alive(st_owner, cnt_owner)    # Numba frees an array after its last use: the owners outlive their copies
+    keep_alive(batch_owner, out_owner)
+    keep_alive(acc_owner, acc_owner)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def stratified_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
+                    width, height, n_sub, max_depth, x0, y0, x1, y1, image, st, cnt, batch, out, acc, stop, colours):
+    """Pixels [x0, x1) x [y0, y1), each the box-filtered mean of its n_sub x n_sub stratified camera
+    samples (NaN or infinite samples are dropped and counted). The tile's samples, pixel by pixel,
+    are traced in batches of at most BATCH (`trace_samples`); stop is read before each batch.
+    batch, out, acc: scratch (`render_tiles`). Returns False when `stop` was raised."""
+    ortho = cam[5, 2] > 0.5
+    # camera media: one set for every ray, or (orthographic film crossing a transparent object)
+    # one per sample, indexed through cm.map (H*n, W*n)
+    per_sample = cm.map.size > 1
+    n2 = n_sub * n_sub
+    w = x1 - x0
+    total = (y1 - y0) * w * n2
+    for p in range((y1 - y0) * w):
+        acc[p, 0] = 0.0
+        acc[p, 1] = 0.0
+        acc[p, 2] = 0.0
+    lu0, lv0, lshift = 0.0, 0.0, 0
+    s0 = 0
+    while s0 < total:
+        if stop[0] != 0:
+            return False
+        m = min(batch.shape[0], total - s0)
+        for q in range(m):
+            p = (s0 + q) // n2
+            sample = s0 + q - p * n2
+            y = y0 + p // w
+            x = x0 + p - (p // w) * w
+            if sample == 0 or q == 0:
+                lu0, lv0, lshift = lens_seed(lens, x, y, n2)
+            j = sample // n_sub
+            i = sample - j * n_sub
+            fy = 0.5 - (y + (j + 0.5) / n_sub) / height
+            fx = (x + (i + 0.5) / n_sub) / width - 0.5
+            ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, ortho, fx, fy, sample, n2, lu0, lv0, lshift)
+            batch[q, CR_O], batch[q, CR_O + 1], batch[q, CR_O + 2] = ox, oy, oz
+            batch[q, CR_D], batch[q, CR_D + 1], batch[q, CR_D + 2] = dx, dy, dz
+            batch[q, CR_MEDIA] = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
+        cnt[C_CAMERA] += m
+        trace_samples(G, mats, lights, batch, m, max_depth, st, cnt, shadows, refraction, fog, env, textures,
+                      soft_shadows, spectral, cm, out, None, colours)
+        for q in range(m):
+            p = (s0 + q) // n2
+            r, g, b = out[q, 0], out[q, 1], out[q, 2]
+            if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
+                acc[p, 0] += r
+                acc[p, 1] += g
+                acc[p, 2] += b
+            else:
+                cnt[C_NONFINITE] += 1
+        s0 += m
+    inv_n2 = 1.0 / n2
+    for p in range((y1 - y0) * w):
+        y = y0 + p // w
+        x = x0 + p - (p // w) * w
+        image[y, x, 0] = acc[p, 0] * inv_n2
+        image[y, x, 1] = acc[p, 1] * inv_n2
+        image[y, x, 2] = acc[p, 2] * inv_n2
+    return True
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
-                  width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, stop, colours):
+                  width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, batch, out,
+                  stop, colours):
     """Pixels [x0, x1) x [y0, y1) by adaptive anti-aliasing (`tracer.adaptive`, POV-Ray's +AM2):
     the tile's pixel corners, then each pixel split where its corners differ. split[y, x]: the
-    samples pixel (x, y) traced beyond its corners. corners, buf, quads: scratch (`render_tiles`).
+    samples pixel (x, y) traced beyond its corners. corners, buf, quads, batch, out: scratch
+    (`render_tiles`); the corners are one batch of `trace_samples`, a split's midpoints another.
     Returns False when `stop` was raised (the tile is then incomplete)."""
     depth = aa.depth
     S = 1 << depth                # lattice steps per pixel
     n_lat = S + 1
     cw = x1 - x0 + 1
+    if stop[0] != 0:
+        return False
+    m = 0
     for y in range(y0, y1 + 1):
-        if stop[0] != 0:
-            return False
         for x in range(x0, x1 + 1):
-            _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows,
-                            spectral, width, height, max_depth, x * S, y * S, depth, st, cnt, corners,
-                            (y - y0) * cw + (x - x0), colours)
+            _lattice_ray(cam, lens, width, height, x * S, y * S, depth, batch, m)
+            m += 1
+    _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
+                   st, cnt, batch, out, m, colours)
+    for q in range(m):
+        _store_lattice(out, q, cnt, corners, q)
     for y in range(y0, y1):
         for x in range(x0, x1):
             if stop[0] != 0:
@@ -284,15 +371,26 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
                                   or contrast(buf, b, c) >= t or contrast(buf, b, d) >= t
                                   or contrast(buf, c, d) >= t):
                     h = step // 2
-                    for m in range(5):      # left, top, right, bottom midpoints, centre
-                        ix = bx + (0 if m == 0 else step if m == 2 else h)
-                        iy = by + (0 if m == 1 else step if m == 3 else h)
+                    m = 0
+                    for mid in range(5):      # left, top, right, bottom midpoints, centre
+                        ix = bx + (0 if mid == 0 else step if mid == 2 else h)
+                        iy = by + (0 if mid == 1 else step if mid == 3 else h)
                         p = iy * n_lat + ix
                         if buf[p, 3] == 0.0:
-                            _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens,
-                                            soft_shadows, spectral, width, height, max_depth, x * S + ix, y * S + iy,
-                                            depth, st, cnt, buf, p, colours)
-                            traced += 1
+                            _lattice_ray(cam, lens, width, height, x * S + ix, y * S + iy, depth, batch, m)
+                            m += 1
+                    if m > 0:
+                        _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows,
+                                       spectral, max_depth, st, cnt, batch, out, m, colours)
+                    q = 0
+                    for mid in range(5):      # the same midpoints, in the same order
+                        ix = bx + (0 if mid == 0 else step if mid == 2 else h)
+                        iy = by + (0 if mid == 1 else step if mid == 3 else h)
+                        p = iy * n_lat + ix
+                        if buf[p, 3] == 0.0:
+                            _store_lattice(out, q, cnt, buf, p)
+                            q += 1
+                    traced += m
                     for q in range(4):
                         quads[qp, 0] = bx + (q & 1) * h
                         quads[qp, 1] = by + (q >> 1) * h
@@ -312,59 +410,40 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
 
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
-def _lattice_sample(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
-                    width, height, max_depth, lx, ly, depth, st, cnt, out, row, colours):
-    """The sample at lattice point (lx, ly), in steps of 2^-depth pixels from the image's top-left
-    corner, into out[row]: linear r, g, b, traced flag 1, encoded r, g, b (`tracer.adaptive`).
-    A NaN or infinite sample counts as black (and is counted). The lens sample hangs on the point's
-    position on the finest lattice, so it is the same whatever the depth."""
+def _lattice_ray(cam, lens, width, height, lx, ly, depth, batch, q):
+    """batch[q]: the camera ray through lattice point (lx, ly), in steps of 2^-depth pixels from the
+    image's top-left corner. The lens sample hangs on the point's position on the finest lattice,
+    so it is the same whatever the depth."""
     S = 1 << depth
     fx = lx / S / width - 0.5
     fy = 0.5 - ly / S / height
     shift = MAX_AA_DEPTH - depth
     lu0, lv0, _ = lens_seed(lens, lx << shift, ly << shift, 1)
     ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, cam[5, 2] > 0.5, fx, fy, 0, 1, lu0, lv0, 0)
-    cnt[C_CAMERA] += 1
-    r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction, fog, env,
-                           textures, soft_shadows, spectral, cm, 0, None, colours)
-    if not (math.isfinite(r) and math.isfinite(g) and math.isfinite(b)):
-        cnt[C_NONFINITE] += 1
-        r = g = b = 0.0
-    out[row, 0], out[row, 1], out[row, 2], out[row, 3] = r, g, b, 1.0
-    out[row, 4], out[row, 5], out[row, 6] = encode(r), encode(g), encode(b)
+    batch[q, CR_O], batch[q, CR_O + 1], batch[q, CR_O + 2] = ox, oy, oz
+    batch[q, CR_D], batch[q, CR_D + 1], batch[q, CR_D + 2] = dx, dy, dz
+    batch[q, CR_MEDIA] = 0
 
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
-def render_pixel(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
-                 width, height, n_sub, max_depth, x, y, st, cnt, colours):
-    """Pixel (x, y): the box-filtered mean of its n_sub x n_sub stratified camera samples (NaN or
-    infinite samples are dropped and counted)."""
-    ortho = cam[5, 2] > 0.5
-    # camera media: one set for every ray, or (orthographic film crossing a transparent object)
-    # one per sample, indexed through cm.map (H*n, W*n)
-    per_sample = cm.map.size > 1
-    ar = 0.0
-    ag = 0.0
-    ab = 0.0
-    lu0, lv0, lshift = lens_seed(lens, x, y, n_sub * n_sub)
-    for j in range(n_sub):
-        y0 = 0.5 - (y + (j + 0.5) / n_sub) / height
-        for i in range(n_sub):
-            x0 = (x + (i + 0.5) / n_sub) / width - 0.5
-            ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, ortho, x0, y0, j * n_sub + i, n_sub * n_sub,
-                                                lu0, lv0, lshift)
-            ms = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
-            cnt[C_CAMERA] += 1
-            r, g, b = trace_sample(G, mats, lights, ox, oy, oz, dx, dy, dz, max_depth, st, cnt, shadows, refraction,
-                                   fog, env, textures, soft_shadows, spectral, cm, ms, None, colours)
-            if math.isfinite(r) and math.isfinite(g) and math.isfinite(b):
-                ar += r
-                ag += g
-                ab += b
-            else:
-                cnt[C_NONFINITE] += 1
-    inv_n2 = 1.0 / (n_sub * n_sub)
-    return ar * inv_n2, ag * inv_n2, ab * inv_n2
+def _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
+                   st, cnt, batch, out, m, colours):
+    """`trace_samples` of the first m lattice rays of batch, counted as camera rays."""
+    cnt[C_CAMERA] += m
+    trace_samples(G, mats, lights, batch, m, max_depth, st, cnt, shadows, refraction, fog, env, textures,
+                  soft_shadows, spectral, cm, out, None, colours)
+
+
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _store_lattice(out, q, cnt, dst, row):
+    """dst[row] from sample out[q]: linear r, g, b, traced flag 1, encoded r, g, b
+    (`tracer.adaptive`). A NaN or infinite sample counts as black (and is counted)."""
+    r, g, b = out[q, 0], out[q, 1], out[q, 2]
+    if not (math.isfinite(r) and math.isfinite(g) and math.isfinite(b)):
+        cnt[C_NONFINITE] += 1
+        r = g = b = 0.0
+    dst[row, 0], dst[row, 1], dst[row, 2], dst[row, 3] = r, g, b, 1.0
+    dst[row, 4], dst[row, 5], dst[row, 6] = encode(r), encode(g), encode(b)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -408,7 +487,7 @@ def camera_ray(cam, lens, ortho, x0, y0, k, n_samples, lu0, lv0, lshift):
 
 def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None, env=None, textures=None,
               soft_shadows=None, spectral=None, colours=None):
-    """Trace one ray through `trace_sample` (the render loop's own code) and log its ray tree.
+    """Trace one ray through `trace_samples` (the render loop's own code) and log its ray tree.
 
     media: the transparent objects containing `origin`, outermost first, as (object id, ior) pairs
     (`tracer.pack.containing(P, origin)` finds them). Returns (rgb (3,), log (n, LOG_FIELDS),
@@ -425,11 +504,13 @@ def trace_ray(P, origin, direction, max_depth, media=(), max_rays=4096, fog=None
     cm.nmedia[0] = len(media)
     log = np.full((max_rays, LOG_FIELDS), np.nan)
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
-    o = np.asarray(origin, dtype=np.float64)
-    d = np.asarray(direction, dtype=np.float64)
+    ray = np.zeros((1, CR_COLS))
+    ray[0, CR_O:CR_O + 3] = np.asarray(origin, dtype=np.float64)
+    ray[0, CR_D:CR_D + 3] = np.asarray(direction, dtype=np.float64)
+    rgb = np.zeros((1, 3))
     st = new_ray_stack(max_depth, 0 if spectral is None else spectral.weights.shape[0], light_grid_side(soft_shadows))
     R = kernel_records(P)
-    rgb = trace_sample(R.geometry, R.mats, R.lights, o[0], o[1], o[2], d[0], d[1], d[2], max_depth, st, counters,
-                       True, True, fog, env, textures, soft_shadows, spectral, cm, 0, log, colours)
+    trace_samples(R.geometry, R.mats, R.lights, ray, 1, max_depth, st, counters, True, True, fog, env, textures,
+                  soft_shadows, spectral, cm, rgb, log, colours)
     n = int(np.sum(~np.isnan(log[:, 0])))
-    return np.array(rgb), log[:n], counters
+    return rgb[0], log[:n], counters
