@@ -20,6 +20,7 @@ the compiled object, each with the instructions before it (where a call's argume
 from __future__ import annotations
 
 import argparse
+import bisect
 import os
 import re
 import shutil
@@ -65,9 +66,9 @@ def elf_functions(obj: bytes) -> list[tuple[str, int]]:
 
 def write_perf_map(dispatchers) -> tuple[Path, dict]:
     """/tmp/perf-<pid>.map for every compiled overload of `dispatchers` (freshly compiled ones), and
-    {symbol: compiled object bytes} for `annotate`."""
-    rows = set()
-    objects = {}
+    {address: (size, symbol, compiled object bytes)} for `annotate` (a function linked into several
+    libraries has several addresses)."""
+    rows = {}
     for disp in dispatchers:
         for cres in disp.overloads.values():
             lib = cres.library
@@ -75,42 +76,45 @@ def write_perf_map(dispatchers) -> tuple[Path, dict]:
             for name, size in elf_functions(obj):
                 addr = lib.get_pointer_to_function(name)
                 if addr:
-                    rows.add((addr, size, name))
-                    objects[name] = obj
+                    rows[addr] = (size, name, obj)
     path = Path(f"/tmp/perf-{os.getpid()}.map")
-    path.write_text("".join(f"{a:x} {s:x} {n}\n" for a, s, n in sorted(rows)))
-    return path, objects
+    path.write_text("".join(f"{a:x} {s:x} {n}\n" for a, (s, n, _) in sorted(rows.items())))
+    return path, rows
 
 
-def annotate(data: Path, objects: dict, short: str, top: int, context: int = 6) -> str:
-    """The hottest instructions of the function named `short`: perf's sample offsets into it, matched
-    to objdump's disassembly of its compiled object (addresses are the symbol's value + offset)."""
-    symbols = [s for s in objects if short_name(s) == short]
-    if not symbols:
+def annotate(data: Path, rows: dict, short: str, top: int, context: int = 6) -> str:
+    """The hottest instructions of the function named `short`: perf's sampled addresses in its most
+    sampled copy, matched to objdump's disassembly of that copy's compiled object."""
+    copies = {a: r for a, r in rows.items() if short_name(r[1]) == short}
+    if not copies:
         return f"\nno compiled function named {short}"
-    sym = symbols[0]
-    rep = subprocess.run(["perf", "script", "-i", str(data), "--comms", "whitted-tiles", "--no-demangle",
-                          "-F", "ip,sym,symoff"],
+    rep = subprocess.run(["perf", "script", "-i", str(data), "--comms", "whitted-tiles", "-F", "ip"],
                          capture_output=True, text=True, check=True)
-    offsets = Counter()
-    for line in rep.stdout.splitlines():
-        m = re.search(r"(\S+)\+0x([0-9a-f]+)\s*$", line)
-        if m and m.group(1) == sym:
-            offsets[int(m.group(2), 16)] += 1
-    if not offsets:     # perf's output is not what was expected: show it
-        return "\n".join(["", f"no samples of {sym} in perf script's output, which begins:"]
-                         + rep.stdout.splitlines()[:5])
+    offsets = {a: Counter() for a in copies}
+    for line in rep.stdout.split():
+        ip = int(line, 16)
+        for a, (size, _, _) in copies.items():
+            if a <= ip < a + size:
+                offsets[a][ip - a] += 1
+    addr = max(offsets, key=lambda a: sum(offsets[a].values()))
+    size, sym, obj = copies[addr]
     with tempfile.NamedTemporaryFile(suffix=".o") as f:
-        f.write(objects[sym])
+        f.write(obj)
         f.flush()
         dis = subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-M", "intel", f"--disassemble={sym}",
                               f.name], capture_output=True, text=True, check=True).stdout
     lines = [m for m in (re.match(r"\s*([0-9a-f]+):\s*(.*)", ln) for ln in dis.splitlines()) if m]
     base = int(lines[0].group(1), 16) if lines else 0
-    index = {int(m.group(1), 16) - base: k for k, m in enumerate(lines)}
-    total = sum(offsets.values())
-    out = [f"\n## {short}: {total} samples, {len(lines)} instructions; hottest {top}\n"]
-    for off, n in offsets.most_common(top):
+    starts = [int(m.group(1), 16) - base for m in lines]
+    hits = Counter()          # a sample inside an instruction counts for that instruction
+    for off, n in offsets[addr].items():
+        k = bisect.bisect_right(starts, off) - 1
+        hits[starts[k] if k >= 0 else off] += n
+    index = {off: k for k, off in enumerate(starts)}
+    total = sum(hits.values())
+    out = [f"\n## {short}: {total} samples in its most sampled copy (of {len(copies)}), {len(lines)} "
+           f"instructions; hottest {top}\n"]
+    for off, n in hits.most_common(top):
         k = index.get(off)
         out.append(f"--- +0x{off:x}: {n} samples ({100.0 * n / max(total, 1):.1f} %)")
         if k is not None:
@@ -177,13 +181,13 @@ def main() -> int:
     first = render(scene)
     print(f"machine: {machine()}\ncompiled in a fresh cache: {time.perf_counter() - t0:.1f} s; "
           f"effects {', '.join(first.effects.active) or 'none'}")
-    perf_map, objects = write_perf_map([kernel.render_tiles])
+    perf_map, rows = write_perf_map([kernel.render_tiles])
     traces = []
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "perf.data"
         counts = profile(data, lambda: traces.extend(render(scene).stats.trace_seconds
                                                      for _ in range(a.renders)))
-        hottest = annotate(data, objects, a.annotate, a.top) if a.annotate else ""
+        hottest = annotate(data, rows, a.annotate, a.top) if a.annotate else ""
     perf_map.unlink(missing_ok=True)
     shutil.rmtree(_CACHE, ignore_errors=True)
     total = sum(counts.values())

@@ -25,7 +25,7 @@ from tracer.textures import sample
 
 #: The texture lookup's arrays (`tracer.texture_data.TextureData` names) for the opacity maps of cut-outs,
 #: and tri_cut (T, 2): per packed triangle the threshold (0: not a cut-out) and its opacity map.
-CutOuts = namedtuple("CutOuts", "pixels off width height wrap border xform tri_uv tri_cut")
+CutOuts = namedtuple("CutOuts", "pixels head tri_uv tri_cut")
 
 
 def cutout_record(scene: Scene, tri_mat: np.ndarray, sources: list) -> CutOuts | None:
@@ -45,8 +45,7 @@ def cutout_record(scene: Scene, tri_mat: np.ndarray, sources: list) -> CutOuts |
     tri_cut = np.zeros((len(tri_mat), 2))
     tri_cut[cut, 0] = thr[tri_mat][cut]
     tri_cut[cut, 1] = tex[cut]
-    return CutOuts(T.pixels, T.off, T.width, T.height, T.wrap, T.border, T.xform, T.tri_uv,
-                   np.ascontiguousarray(tri_cut))
+    return CutOuts(T.pixels, T.head, T.tri_uv, np.ascontiguousarray(tri_cut))
 
 
 def _has_cutouts(G) -> bool:
@@ -79,9 +78,9 @@ def _cut_out(G, tri, b1, b2):
         thr = G.tri_cut[tri, 0]
         if thr <= 0.0:
             return False
-        uv = G.tri_uv[tri]
+        uv = G.tri_uv
         b0 = 1.0 - b1 - b2
-        s = b0 * uv[0, 0] + b1 * uv[1, 0] + b2 * uv[2, 0]
-        t = b0 * uv[0, 1] + b1 * uv[1, 1] + b2 * uv[2, 1]
-        return sample(G, int(G.tri_cut[tri, 1]), s, t)[0] < thr
+        s = b0 * uv[tri, 0, 0] + b1 * uv[tri, 1, 0] + b2 * uv[tri, 2, 0]
+        t = b0 * uv[tri, 0, 1] + b1 * uv[tri, 1, 1] + b2 * uv[tri, 2, 1]
+        return sample(G.pixels, G.head, int(G.tri_cut[tri, 1]), s, t)[0] < thr
     return impl

@@ -362,7 +362,7 @@ def _ambient(env, ar, ag, ab, dr, dg, db):
     return impl
 
 
-@njit(**JIT)
+@njit(inline="always", **JIT)
 def local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, stack, lgrid, shadows,
                   soft_shadows, ar, ag, ab, ks, n_exp, dr, dg, db):
     """Emission + diffuse + highlight at a hit, lights and shadows included.

@@ -12,20 +12,20 @@ from collections import namedtuple
 
 import numpy as np
 
+from tracer.columns import X_BORDER, X_COLS, X_HEIGHT, X_OFF, X_WIDTH, X_WRAP, X_XFORM
 from tracer.material_terms import texture_inputs
 from tracer.scene import MAP_COUNT, MAP_NORMAL, Scene
 from tracer.tangents import world_tangents
 
 #: pixels (P,3) all textures' texels (scale, bias, clip applied), row-major from the top row;
-#: off/width/height (N,) where texture k starts and its size; wrap (N,2) int32 (s, t);
-#: border (N,3) the texel outside a black-wrapped image; xform (N,6) the st transform
-#: (a00, a01, a02, a10, a11, a12): st' = (a00 s + a01 t + a02, a10 s + a11 t + a12);
+#: head (N, X_COLS) float64 each texture's header (`tracer.columns`: where it starts in pixels, its
+#: size, wrap modes (s, t), the texel outside a black-wrapped image, its st transform
+#: (a00, a01, a02, a10, a11, a12): st' = (a00 s + a01 t + a02, a10 s + a11 t + a12));
 #: m_tex (M, MAP_COUNT) int32 kernel texture of each material's input (-1 none), m_any (M,) uint8
 #: whether a material has any; m_in (M, T_COLS) its raw inputs (`tracer.columns`); tri_uv (T,3,2)
 #: packed triangles' corner uvs; tri_has_uv (T,) uint8; tri_tan (T,3,6) world tangent and
 #: bitangent at each corner (zeros without a normal map: `tracer.tangents.world_tangents`).
-TextureData = namedtuple("TextureData", "pixels off width height wrap border xform m_tex m_any m_in "
-                                        "tri_uv tri_has_uv tri_tan")
+TextureData = namedtuple("TextureData", "pixels head m_tex m_any m_in tri_uv tri_has_uv tri_tan")
 
 
 def drawn_uv_prototypes(scene: Scene):
@@ -86,27 +86,25 @@ def texture_record(scene: Scene, rows, n_tri: int, sources: list) -> TextureData
     remap = {int(k): r for r, k in enumerate(rows)}
     maps = scene.materials.maps
     m_tex = np.array([[remap.get(int(k), -1) for k in row] for row in maps], dtype=np.int32).reshape(-1, MAP_COUNT)
-    parts, off, width, height, wrap, border, xform = [], [], [], [], [], [], []
+    parts = []
+    head = np.zeros((max(len(rows), 1), X_COLS))     # no rows (force): one black texel nobody samples
+    head[:, X_WIDTH:X_HEIGHT + 1] = 1.0
+    head[:, X_XFORM:X_XFORM + 6] = np.eye(2, 3).reshape(6)
     start = 0
-    for k in rows:
+    for r, k in enumerate(rows):
         texels = texel_table(scene, int(k))
         h, w, _ = texels.shape
         parts.append(texels.reshape(-1, 3))
-        off.append(start), width.append(w), height.append(h)
-        wrap.append((int(tx.wrap_s[k]), int(tx.wrap_t[k])))
-        border.append(border_texel(scene, int(k)))
-        xform.append(tx.uv_transform[k].reshape(6))
+        head[r, X_OFF], head[r, X_WIDTH], head[r, X_HEIGHT] = start, w, h
+        head[r, X_WRAP], head[r, X_WRAP + 1] = int(tx.wrap_s[k]), int(tx.wrap_t[k])
+        head[r, X_BORDER:X_BORDER + 3] = border_texel(scene, int(k))
+        head[r, X_XFORM:X_XFORM + 6] = tx.uv_transform[k].reshape(6)
         start += h * w
-    if not parts:   # force: one black texel nobody samples
-        parts, off, width, height, wrap, border = [np.zeros((1, 3))], [0], [1], [1], [(0, 0)], [np.zeros(3)]
-        xform = [np.eye(2, 3).reshape(6)]
+    if not parts:
+        parts = [np.zeros((1, 3))]
     tri_uv, tri_has, tri_tan = _triangle_tables(scene, n_tri, sources, m_tex)
     return TextureData(
-        pixels=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
-        off=np.array(off, dtype=np.int64), width=np.array(width, dtype=np.int64),
-        height=np.array(height, dtype=np.int64), wrap=np.array(wrap, dtype=np.int32).reshape(-1, 2),
-        border=np.array(border, dtype=np.float64).reshape(-1, 3),
-        xform=np.ascontiguousarray(np.array(xform, dtype=np.float64).reshape(-1, 6)), m_tex=m_tex,
+        pixels=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64), head=head, m_tex=m_tex,
         m_any=np.ascontiguousarray((m_tex >= 0).any(axis=1), dtype=np.uint8),
         m_in=np.ascontiguousarray(texture_inputs(scene.materials)),
         tri_uv=tri_uv, tri_has_uv=tri_has, tri_tan=tri_tan)

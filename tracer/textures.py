@@ -28,7 +28,8 @@ import math
 import numpy as np
 from numba import njit
 
-from tracer.columns import T_COLS, T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF
+from tracer.columns import (T_COLS, T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF, X_BORDER, X_COLS,
+                            X_HEIGHT, X_OFF, X_WIDTH, X_WRAP, X_XFORM)
 from tracer.material_terms import MAX_HIGHLIGHT_EXPONENT, MIN_ROUGHNESS
 from tracer.scene import (MAP_COUNT, MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
                           WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR)
@@ -40,10 +41,11 @@ from tracer.vec import JIT
 def textures_off(n_materials: int) -> TextureData:
     """The `textures` argument of a scene without textures: the type of a textured scene's, every
     material without maps (`m_any` 0), one black texel and one triangle that nothing reads."""
+    head = np.zeros((1, X_COLS))
+    head[0, X_WIDTH] = head[0, X_HEIGHT] = 1.0
+    head[0, X_XFORM:X_XFORM + 6] = np.eye(2, 3).reshape(6)
     return TextureData(
-        pixels=np.zeros((1, 3)), off=np.zeros(1, dtype=np.int64), width=np.ones(1, dtype=np.int64),
-        height=np.ones(1, dtype=np.int64), wrap=np.zeros((1, 2), dtype=np.int32), border=np.zeros((1, 3)),
-        xform=np.eye(2, 3).reshape(1, 6), m_tex=np.full((max(n_materials, 1), MAP_COUNT), -1, dtype=np.int32),
+        pixels=np.zeros((1, 3)), head=head, m_tex=np.full((max(n_materials, 1), MAP_COUNT), -1, dtype=np.int32),
         m_any=np.zeros(max(n_materials, 1), dtype=np.uint8), m_in=np.zeros((1, T_COLS)),
         tri_uv=np.zeros((1, 3, 2)), tri_has_uv=np.zeros(1, dtype=np.uint8), tri_tan=np.zeros((1, 3, 6)))
 
@@ -62,27 +64,28 @@ def wrap_index(i, n, mode):
 
 
 @njit(**JIT)
-def sample(T, k, s, t):
-    """Bilinear texel of kernel texture k at texture coordinates (s, t), its st transform applied:
-    (r, g, b), texel centres at ((i + 1/2)/W, 1 - (j + 1/2)/H)."""
-    a = T.xform[k]
-    u = a[0] * s + a[1] * t + a[2]
-    v = a[3] * s + a[4] * t + a[5]
-    w = T.width[k]
-    h = T.height[k]
+def sample(pixels, head, k, s, t):
+    """Bilinear texel of kernel texture k (its header head[k], `tracer.columns` X_*) at texture
+    coordinates (s, t), its st transform applied: (r, g, b), texel centres at ((i + 1/2)/W, 1 - (j + 1/2)/H)."""
+    u = head[k, X_XFORM] * s + head[k, X_XFORM + 1] * t + head[k, X_XFORM + 2]
+    v = head[k, X_XFORM + 3] * s + head[k, X_XFORM + 4] * t + head[k, X_XFORM + 5]
+    w = int(head[k, X_WIDTH])
+    h = int(head[k, X_HEIGHT])
     x = u * w - 0.5
     y = (1.0 - v) * h - 0.5
     if not (math.isfinite(x) and math.isfinite(y)):
-        return T.border[k, 0], T.border[k, 1], T.border[k, 2]
+        return head[k, X_BORDER], head[k, X_BORDER + 1], head[k, X_BORDER + 2]
     x0 = math.floor(x)
     y0 = math.floor(y)
     fx = x - x0
     fy = y - y0
-    ix0 = wrap_index(np.int64(x0), w, T.wrap[k, 0])
-    ix1 = wrap_index(np.int64(x0) + 1, w, T.wrap[k, 0])
-    iy0 = wrap_index(np.int64(y0), h, T.wrap[k, 1])
-    iy1 = wrap_index(np.int64(y0) + 1, h, T.wrap[k, 1])
-    base = T.off[k]
+    wrap_s = int(head[k, X_WRAP])
+    wrap_t = int(head[k, X_WRAP + 1])
+    ix0 = wrap_index(np.int64(x0), w, wrap_s)
+    ix1 = wrap_index(np.int64(x0) + 1, w, wrap_s)
+    iy0 = wrap_index(np.int64(y0), h, wrap_t)
+    iy1 = wrap_index(np.int64(y0) + 1, h, wrap_t)
+    base = int(head[k, X_OFF])
     r = 0.0
     g = 0.0
     b = 0.0
@@ -91,14 +94,14 @@ def sample(T, k, s, t):
         iy = iy0 if c < 2 else iy1
         wgt = (1.0 - fx if c % 2 == 0 else fx) * (1.0 - fy if c < 2 else fy)
         if ix < 0 or iy < 0:
-            r += wgt * T.border[k, 0]
-            g += wgt * T.border[k, 1]
-            b += wgt * T.border[k, 2]
+            r += wgt * head[k, X_BORDER]
+            g += wgt * head[k, X_BORDER + 1]
+            b += wgt * head[k, X_BORDER + 2]
         else:
             p = base + iy * w + ix
-            r += wgt * T.pixels[p, 0]
-            g += wgt * T.pixels[p, 1]
-            b += wgt * T.pixels[p, 2]
+            r += wgt * pixels[p, 0]
+            g += wgt * pixels[p, 1]
+            b += wgt * pixels[p, 2]
     return r, g, b
 
 
@@ -118,62 +121,65 @@ def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
     `tracer.material_terms` on the hit's inputs; F0 keeps the constant diffuseColor."""
     if tri < 0 or T.m_any[mat] == 0 or T.tri_has_uv[tri] == 0:
         return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
-    uv = T.tri_uv[tri]
+    uv = T.tri_uv
     b0 = 1.0 - b1 - b2
-    s = b0 * uv[0, 0] + b1 * uv[1, 0] + b2 * uv[2, 0]
-    t = b0 * uv[0, 1] + b1 * uv[1, 1] + b2 * uv[2, 1]
-    inp = T.m_in[mat]
-    slot = T.m_tex[mat]
-    spec_wf = inp[T_SPECWF] > 0.0
-    metallic = inp[T_METALLIC]
-    if slot[MAP_METALLIC] >= 0:
-        metallic = min(max(sample(T, slot[MAP_METALLIC], s, t)[0], 0.0), 1.0)
-    if slot[MAP_DIFFUSE] >= 0 or slot[MAP_METALLIC] >= 0:
-        dr, dg, db = inp[T_DIFFUSE], inp[T_DIFFUSE + 1], inp[T_DIFFUSE + 2]
-        if slot[MAP_DIFFUSE] >= 0:
-            dr, dg, db = sample(T, slot[MAP_DIFFUSE], s, t)
+    s = b0 * uv[tri, 0, 0] + b1 * uv[tri, 1, 0] + b2 * uv[tri, 2, 0]
+    t = b0 * uv[tri, 0, 1] + b1 * uv[tri, 1, 1] + b2 * uv[tri, 2, 1]
+    inp = T.m_in
+    slot = T.m_tex
+    px = T.pixels
+    hd = T.head
+    spec_wf = inp[mat, T_SPECWF] > 0.0
+    metallic = inp[mat, T_METALLIC]
+    if slot[mat, MAP_METALLIC] >= 0:
+        metallic = min(max(sample(px, hd, slot[mat, MAP_METALLIC], s, t)[0], 0.0), 1.0)
+    if slot[mat, MAP_DIFFUSE] >= 0 or slot[mat, MAP_METALLIC] >= 0:
+        dr, dg, db = inp[mat, T_DIFFUSE], inp[mat, T_DIFFUSE + 1], inp[mat, T_DIFFUSE + 2]
+        if slot[mat, MAP_DIFFUSE] >= 0:
+            dr, dg, db = sample(px, hd, slot[mat, MAP_DIFFUSE], s, t)
         f = 1.0 if spec_wf else 1.0 - metallic
         ar, ag, ab = f * dr, f * dg, f * db
-    if slot[MAP_EMISSIVE] >= 0:
-        er, eg, eb = sample(T, slot[MAP_EMISSIVE], s, t)
-    if slot[MAP_ROUGHNESS] >= 0 or slot[MAP_METALLIC] >= 0 or (spec_wf and slot[MAP_SPECULAR] >= 0):
-        rough = inp[T_ROUGHNESS]
-        if slot[MAP_ROUGHNESS] >= 0:
-            rough = sample(T, slot[MAP_ROUGHNESS], s, t)[0]
+    if slot[mat, MAP_EMISSIVE] >= 0:
+        er, eg, eb = sample(px, hd, slot[mat, MAP_EMISSIVE], s, t)
+    if slot[mat, MAP_ROUGHNESS] >= 0 or slot[mat, MAP_METALLIC] >= 0 or (spec_wf and slot[mat, MAP_SPECULAR] >= 0):
+        rough = inp[mat, T_ROUGHNESS]
+        if slot[mat, MAP_ROUGHNESS] >= 0:
+            rough = sample(px, hd, slot[mat, MAP_ROUGHNESS], s, t)[0]
         if spec_wf:
-            f0r, f0g, f0b = inp[T_SPECULAR], inp[T_SPECULAR + 1], inp[T_SPECULAR + 2]
-            if slot[MAP_SPECULAR] >= 0:
-                f0r, f0g, f0b = sample(T, slot[MAP_SPECULAR], s, t)
+            f0r, f0g, f0b = inp[mat, T_SPECULAR], inp[mat, T_SPECULAR + 1], inp[mat, T_SPECULAR + 2]
+            if slot[mat, MAP_SPECULAR] >= 0:
+                f0r, f0g, f0b = sample(px, hd, slot[mat, MAP_SPECULAR], s, t)
                 f0r, f0g, f0b = min(f0r, 1.0), min(f0g, 1.0), min(f0b, 1.0)
         else:
             m = metallic
-            d = inp[T_F0D]
-            cr = (1.0 - m) + m * inp[T_DIFFUSE]
-            cg = (1.0 - m) + m * inp[T_DIFFUSE + 1]
-            cb = (1.0 - m) + m * inp[T_DIFFUSE + 2]
+            d = inp[mat, T_F0D]
+            cr = (1.0 - m) + m * inp[mat, T_DIFFUSE]
+            cg = (1.0 - m) + m * inp[mat, T_DIFFUSE + 1]
+            cb = (1.0 - m) + m * inp[mat, T_DIFFUSE + 2]
             f0r = (1.0 - m) * d * cr + m * cr
             f0g = (1.0 - m) * d * cg + m * cg
             f0b = (1.0 - m) * d * cb + m * cb
         n_exp = highlight_exponent(rough)
         ks = (f0r + f0g + f0b) / 3.0 * (n_exp + 2.0) / 8.0
-    if slot[MAP_NORMAL] >= 0:
-        mx, my, mz = sample(T, slot[MAP_NORMAL], s, t)
-        nx, ny, nz = mapped_normal(T.tri_tan[tri], b0, b1, b2, mx, my, mz, nx, ny, nz)
+    if slot[mat, MAP_NORMAL] >= 0:
+        mx, my, mz = sample(px, hd, slot[mat, MAP_NORMAL], s, t)
+        nx, ny, nz = mapped_normal(T.tri_tan, tri, b0, b1, b2, mx, my, mz, nx, ny, nz)
     return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
 
 
 @njit(**JIT)
-def mapped_normal(tan, b0, b1, b2, mx, my, mz, nx, ny, nz):
+def mapped_normal(tan, tri, b0, b1, b2, mx, my, mz, nx, ny, nz):
     """The shading normal n perturbed by the tangent-space normal (mx, my, mz): normalize(mx T + my B + mz n)
-    with T the corner tangents (tan (3,6): T, B per corner) interpolated and made orthogonal to n, and
-    B = sign (n x T), the sign of the interpolated bitangent (MikkTSpace's per-pixel reconstruction).
+    with T the corner tangents of packed triangle tri (tan (T,3,6): T, B per corner) interpolated and
+    made orthogonal to n, and B = sign (n x T), the sign of the interpolated bitangent (MikkTSpace's
+    per-pixel reconstruction).
     n unchanged where the frame or the result is degenerate (no uvs, a black texel)."""
-    tx = b0 * tan[0, 0] + b1 * tan[1, 0] + b2 * tan[2, 0]
-    ty = b0 * tan[0, 1] + b1 * tan[1, 1] + b2 * tan[2, 1]
-    tz = b0 * tan[0, 2] + b1 * tan[1, 2] + b2 * tan[2, 2]
-    bx = b0 * tan[0, 3] + b1 * tan[1, 3] + b2 * tan[2, 3]
-    by = b0 * tan[0, 4] + b1 * tan[1, 4] + b2 * tan[2, 4]
-    bz = b0 * tan[0, 5] + b1 * tan[1, 5] + b2 * tan[2, 5]
+    tx = b0 * tan[tri, 0, 0] + b1 * tan[tri, 1, 0] + b2 * tan[tri, 2, 0]
+    ty = b0 * tan[tri, 0, 1] + b1 * tan[tri, 1, 1] + b2 * tan[tri, 2, 1]
+    tz = b0 * tan[tri, 0, 2] + b1 * tan[tri, 1, 2] + b2 * tan[tri, 2, 2]
+    bx = b0 * tan[tri, 0, 3] + b1 * tan[tri, 1, 3] + b2 * tan[tri, 2, 3]
+    by = b0 * tan[tri, 0, 4] + b1 * tan[tri, 1, 4] + b2 * tan[tri, 2, 4]
+    bz = b0 * tan[tri, 0, 5] + b1 * tan[tri, 1, 5] + b2 * tan[tri, 2, 5]
     d = tx * nx + ty * ny + tz * nz
     tx, ty, tz = tx - d * nx, ty - d * ny, tz - d * nz
     lt = math.sqrt(tx * tx + ty * ty + tz * tz)
