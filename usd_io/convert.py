@@ -28,6 +28,7 @@ from usd_io.materials import MaterialTable
 from usd_io.render_settings import settings_prim
 from usd_io.report import Report, UsdLoadError, stage_file
 from usd_io.stage import choose_time, open_stage, tf_message
+from usd_io.stage_cache import StageCache
 from usd_io.subdiv_level import SubdivLevels
 from usd_io.traverse import DRAWN_PURPOSES, walk
 from usd_io.xforms import Transforms
@@ -52,7 +53,7 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
                conform: str = CONFORM_POLICY, settings: str | None = None,
                subdiv_level: int | None = None, aa: str = S.Settings.aa,
                aa_threshold: float = S.Settings.aa_threshold, aa_depth: int = S.Settings.aa_depth,
-               light_adaptive: int = S.Settings.light_adaptive) -> Conversion:
+               light_adaptive: int = S.Settings.light_adaptive, cache: StageCache | None = None) -> Conversion:
     """Convert the USD file at `path`; raises UsdLoadError if it cannot be converted.
 
     frame: the time code to read (None: the stage's startTimeCode if it authors
@@ -65,7 +66,8 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
     spectral_samples: the wavelengths white light splits into at dispersive glass
     (`tracer.scene.Settings`). subdiv_level: how often subdivision surfaces are refined (None: about a
     pixel per refined face, capped; `usd_io.subdiv_level`). aa, aa_threshold, aa_depth, light_adaptive:
-    the sampling of `tracer.scene.Settings`.
+    the sampling of `tracer.scene.Settings`. cache: a `usd_io.stage_cache.StageCache` of `stage` that the
+    batch's frames share (what time cannot change is converted once); the Scene is the same without it.
     """
     scene_settings = S.Settings(width=width, height=height, spp=spp, max_depth=max_depth,
                                 light_samples=light_samples, spectral_samples=spectral_samples, aa=aa,
@@ -73,9 +75,11 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
     report = Report()
     if stage is None:
         stage = open_stage(path, report)
+    if cache is not None and cache.stage is not stage:
+        raise ValueError("load_scene: the cache belongs to another stage")
     try:
         return _convert(stage, str(path), report, scene_settings, frame, camera, conform,
-                        settings_prim(stage, settings), subdiv_level)
+                        settings_prim(stage, settings), subdiv_level, cache)
     except Tf.ErrorException as exc:
         raise UsdLoadError(f"USD failed while converting: {tf_message(exc)}", file=stage_file(stage)) from None
     except S.SceneError as exc:
@@ -83,22 +87,24 @@ def load_scene(path, *, frame: float | None = None, camera: str | None = None, w
 
 
 def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings, frame, camera,
-             conform: str, render_settings: Usd.Prim | None, subdiv_level: int | None = None) -> Conversion:
+             conform: str, render_settings: Usd.Prim | None, subdiv_level: int | None = None,
+             cache: StageCache | None = None) -> Conversion:
     time = choose_time(stage, frame, report)
     require_no_cycle(stage)   # before USD computes any bounds: it would recurse until the stack overflows
     transforms = Transforms(time)
     builder = SceneBuilder()
     found = walk(stage.GetPseudoRoot(), time, report)
+    frame_bounds = functools.cache(lambda: world_bounds(stage, time))   # once: the camera and the lights
 
     @functools.cache
     def chosen_camera():   # first asked for by a subdivision surface's default level, else after the geometry
         return choose_camera(stage, camera, time, transforms, settings.width, settings.height,
-                             world_bounds(stage, time), report, conform=conform, settings=render_settings)
+                             frame_bounds(), report, conform=conform, settings=render_settings)
 
     levels = SubdivLevels(subdiv_level, lambda: chosen_camera()[0], settings.width, settings.height, report)
-    materials = MaterialTable(builder, time, report, Looks(stage, report))
+    materials = MaterialTable(builder, time, report, Looks(stage, report), cache)
     GeometryEmitter(builder, materials, transforms, time, report, levels).add(found)
-    bounds = world_bounds(stage, time)
+    bounds = frame_bounds()
     scene_camera, camera_path = chosen_camera()
     fade = fade_distance(bounds)
     add_lights(found.lights, time, transforms, builder, fade, report)

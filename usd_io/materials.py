@@ -41,7 +41,8 @@ from pxr import Sdr, Usd, UsdGeom, UsdShade
 from tracer import scene as S
 from tracer.builder import SceneBuilder
 from usd_io import materialx, mtlx_surface, valuetypes
-from usd_io.report import Report, UsdLoadError
+from usd_io.report import Recording, Report, UsdLoadError, replay
+from usd_io.stage_cache import StageCache
 from usd_io.textures import TextureReader
 from usd_io.values import describe, same_kind
 
@@ -68,11 +69,12 @@ class MaterialTable:
     """Assigns material rows to prims, adding each distinct material to the builder once."""
 
     def __init__(self, builder: SceneBuilder, time: Usd.TimeCode, report: Report,
-                 looks: materialx.Looks | None = None):
+                 looks: materialx.Looks | None = None, cache: StageCache | None = None):
         self._builder, self._time, self._report = builder, time, report
         self._looks = looks   # MaterialX documents the stage references (usd_io.materialx)
+        self._cache = cache   # what earlier frames of the stage converted that time cannot change
         self._rows: dict = {}
-        self._textures = TextureReader(builder, time, report)
+        self._textures = TextureReader(builder, time, report, cache)
         self._uv_names: dict[int, str] = {}   # textured row -> primvar its texture coordinates come from
         self._corner_colours: set[str] = set()   # meshes drawn with their display colour per corner
 
@@ -154,25 +156,24 @@ class MaterialTable:
         key = ("material", str(prim.GetPrimInPrototype().GetPath()) if prim.IsInstanceProxy() else path)
         if key in self._rows:
             return self._rows[key]
-        shader, _, _ = material.ComputeSurfaceSource()
-        if not shader or shader.GetShaderId() != "UsdPreviewSurface":
-            what = f"shader {shader.GetShaderId() or shader.GetPath()}" if shader else "no surface shader"
-            self._report.note(f"material with {what} (only UsdPreviewSurface is supported): drawn with "
-                              "the default material", path, noun="material")
+        reused = self._cache.materials.get(key) if self._cache is not None else None
+        if reused is not None:   # a static material without textures, read in an earlier frame
+            calls, values = reused
+            replay(calls, self._report)
+            bindings = {}
+        else:
+            recording = Recording(self._report)
+            report, self._report = self._report, recording
+            try:
+                values, bindings = self._surface(material, prim, path)
+            finally:
+                self._report = report
+            if self._cache is not None and not any(bindings.values()) and self._cache.is_static(prim):
+                self._cache.materials[key] = (recording.calls, values)
+        if values is None:
             self._rows[key] = self._default()
             return self._rows[key]
-        bindings = {name: self._textures.binding(shader, name, preview_fallback(name)) for name in S.MAP_INPUTS}
-        for name in UNSUPPORTED_INPUTS:
-            value, driven = self._resolve(shader, name)
-            if name == "normal" and bindings[name] is not None:
-                continue
-            if driven or (value is not None and value != preview_fallback(name)):
-                self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
-                                  noun="material")
-        values = _preview_values(lambda name: (bindings[name].colour if bindings.get(name)
-                                               else self._input(shader, name, path)))
-        values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
-        maps = {slot: b.row for slot, b in enumerate(bindings[n] for n in S.MAP_INPUTS) if b and b.row >= 0}
+        maps = {slot: b.row for slot, b in enumerate(bindings.get(n) for n in S.MAP_INPUTS) if b and b.row >= 0}
         if S.MAP_OPACITY in maps and not values["opacity_threshold"] > 0:
             self._report.note(f"an opacity map without opacityThreshold > 0 is not drawn (only cut-outs are): "
                               "the constant opacity is used", path, noun="material")
@@ -186,6 +187,28 @@ class MaterialTable:
                               "is used for all", path, noun="material")
         self._uv_names[row] = names[0]
         return row
+
+    def _surface(self, material: UsdShade.Material, prim: Usd.Prim, path: str) -> tuple[dict | None, dict]:
+        """The material's UsdPreviewSurface values (None: no such surface, drawn with the default) and
+        the texture bindings of its mapped inputs (`usd_io.textures`)."""
+        shader, _, _ = material.ComputeSurfaceSource()
+        if not shader or shader.GetShaderId() != "UsdPreviewSurface":
+            what = f"shader {shader.GetShaderId() or shader.GetPath()}" if shader else "no surface shader"
+            self._report.note(f"material with {what} (only UsdPreviewSurface is supported): drawn with "
+                              "the default material", path, noun="material")
+            return None, {}
+        bindings = {name: self._textures.binding(shader, name, preview_fallback(name)) for name in S.MAP_INPUTS}
+        for name in UNSUPPORTED_INPUTS:
+            value, driven = self._resolve(shader, name)
+            if name == "normal" and bindings[name] is not None:
+                continue
+            if driven or (value is not None and value != preview_fallback(name)):
+                self._report.note(f"UsdPreviewSurface input {name} is not supported (ignored)", path,
+                                  noun="material")
+        values = _preview_values(lambda name: (bindings[name].colour if bindings.get(name)
+                                               else self._input(shader, name, path)))
+        values["dispersion"] = self._dispersion(prim, shader.GetPrim(), values["opacity"])
+        return values, bindings
 
     def _dispersion(self, material: Usd.Prim, shader: Usd.Prim, opacity: float) -> float:
         """`whitted:dispersion` of the Material prim, else of its surface shader, else 1 (none)."""

@@ -66,3 +66,26 @@ class Report:
             count = f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
             out.append(printable(f"{problem}: {listed} ({count})" + (f" {tail}" if tail else "")))
         return tuple(out)
+
+
+class Recording:
+    """A Report's stand-in that passes every warning on to it and keeps the calls, so that a result
+    reused later (`usd_io.stage_cache`) brings its warnings with it (`replay`)."""
+
+    def __init__(self, report: Report):
+        self._report = report
+        self.calls: list[tuple[str, tuple, dict]] = []
+
+    def warn(self, message: str) -> None:
+        self.calls.append(("warn", (message,), {}))
+        self._report.warn(message)
+
+    def note(self, problem: str, item: str, **kw) -> None:
+        self.calls.append(("note", (problem, item), kw))
+        self._report.note(problem, item, **kw)
+
+
+def replay(calls: list[tuple[str, tuple, dict]], report: Report) -> None:
+    """Make the calls a `Recording` kept on `report`, in order."""
+    for name, args, kw in calls:
+        getattr(report, name)(*args, **kw)

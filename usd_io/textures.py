@@ -60,8 +60,9 @@ def _source(inp: UsdShade.Input | None):
 class TextureReader:
     """Adds each UsdUVTexture to the builder once (by shader prim) and says which row drives an input."""
 
-    def __init__(self, builder: SceneBuilder, time: Usd.TimeCode, report: Report):
+    def __init__(self, builder: SceneBuilder, time: Usd.TimeCode, report: Report, cache=None):
         self._builder, self._time, self._report = builder, time, report
+        self._cache = cache   # a usd_io.stage_cache.StageCache: files decoded in earlier frames
         self._rows: dict = {}
         self._decoded: dict = {}
 
@@ -156,13 +157,16 @@ class TextureReader:
                                      name=name, uv_transform=uv_transform, signed=signed)
 
     def _decode(self, file_path: str, space: str) -> tuple[np.ndarray, bool]:
-        """(H, W, 4) linear RGB and alpha, and whether it was sRGB-decoded; once per (file, colour space)."""
+        """(H, W, 4) linear RGB and alpha, and whether it was sRGB-decoded; once per (file, colour space),
+        and with a stage cache once per file version for all the frames of a batch."""
         key = (file_path, space)
         if key not in self._decoded:
-            try:
-                self._decoded[key] = read_texture(file_path, space, alpha=True)
-            except ImageError as exc:
-                self._decoded[key] = exc
+            def decode():
+                try:
+                    return read_texture(file_path, space, alpha=True)
+                except ImageError as exc:
+                    return exc
+            self._decoded[key] = decode() if self._cache is None else self._cache.decoded(file_path, space, decode)
         value = self._decoded[key]
         if isinstance(value, ImageError):
             raise value

@@ -1,0 +1,96 @@
+"""usd_io.stage_cache: a batch's frames converted with one StageCache are the same Scenes, array for
+array, with the same warnings, as each frame converted on its own from a freshly opened stage; and the
+cache keeps only what cannot change with time."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+from animated_stage import scene_differences, write_animated
+
+from tracer.image import write_display
+from usd_io import load_scene
+from usd_io.report import Report
+from usd_io.stage import open_stage
+from usd_io.stage_cache import StageCache
+
+ORBIT = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "anim_orbit.usda"
+
+
+def alone(path, frame):
+    """The frame converted on its own: a fresh stage, no cache."""
+    return load_scene(path, frame=frame, stage=open_stage(path, Report()))
+
+
+def batch(path, frames):
+    """The frames converted one after another from one open stage with one cache, and the cache."""
+    stage = open_stage(path, Report())
+    cache = StageCache(stage)
+    return [load_scene(path, frame=f, stage=stage, cache=cache) for f in frames], cache
+
+
+def assert_same(batched, single):
+    assert scene_differences(batched.scene, single.scene) == []
+    assert batched.warnings == single.warnings
+
+
+def test_animated_stage_frames_match_fresh_conversions(tmp_path):
+    path = write_animated(tmp_path)
+    frames = [1, 2, 3, 2, 1.5]
+    converted, cache = batch(path, frames)
+    for f, conv in zip(frames, converted):
+        assert_same(conv, alone(path, f))
+    # the static untextured material is reused; the animated one, the one reading an animated input
+    # outside itself and the textured one are converted every frame
+    assert set(cache.materials) == {("material", "/Looks/Still")}
+    assert "UsdPreviewSurface input clearcoat is not supported (ignored): /Looks/Still (1 material)" in \
+        converted[-1].warnings
+
+
+def test_the_animated_parts_do_change_between_frames(tmp_path):
+    """What the test above compares really moves, so a cache that froze it would fail there."""
+    path = write_animated(tmp_path)
+    (first, last), _ = batch(path, [1, 3])
+    a, b = first.scene, last.scene
+    names = list(a.materials.names)
+    for look in ("/Looks/Anim", "/Looks/Linked"):
+        assert not np.array_equal(a.materials.diffuse[names.index(look)], b.materials.diffuse[names.index(look)])
+    still = names.index("/Looks/Still")
+    assert np.array_equal(a.materials.diffuse[still], b.materials.diffuse[still])
+    assert not np.array_equal(a.lights.radiance, b.lights.radiance)
+    assert not np.array_equal(a.camera.eye, b.camera.eye)
+    assert not np.array_equal(a.meshes.prototypes[0].points, b.meshes.prototypes[0].points)
+
+
+def test_orbit_frames_match_fresh_conversions():
+    frames = [1, 2, 12, 24]
+    converted, cache = batch(ORBIT, frames)
+    for f, conv in zip(frames, converted):
+        assert_same(conv, alone(ORBIT, f))
+    assert len(cache.materials) == 4   # the demo's four materials are static
+
+
+def test_a_texture_rewritten_between_frames_is_read_again(tmp_path):
+    path = write_animated(tmp_path)
+    stage = open_stage(path, Report())
+    cache = StageCache(stage)
+    before = load_scene(path, frame=1, stage=stage, cache=cache).scene.textures
+    red = np.zeros((4, 4, 3), dtype=np.uint8)
+    red[..., 0] = 200
+    write_display(tmp_path / "tex.png", red)
+    st = os.stat(tmp_path / "tex.png")
+    os.utime(tmp_path / "tex.png", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+    after = load_scene(path, frame=1, stage=stage, cache=cache)
+    assert scene_differences(after.scene, alone(path, 1).scene) == []
+    assert not np.array_equal(before.pixels[0], after.scene.textures.pixels[0])
+
+
+def test_a_cache_of_another_stage_is_refused(tmp_path):
+    path = write_animated(tmp_path)
+    cache = StageCache(open_stage(path, Report()))
+    try:
+        load_scene(path, frame=1, stage=open_stage(path, Report()), cache=cache)
+    except ValueError as exc:
+        assert "another stage" in str(exc)
+    else:
+        raise AssertionError("a cache of another stage was used")
