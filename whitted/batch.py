@@ -1,8 +1,9 @@
 """Run a batch: plan, pick the executor, show progress, report the totals, write --stats; the exit code.
 
 Each stage is opened once (whitted.plan) and every frame of it is converted
-from that open stage; the kernel is compiled (or loaded from the disk cache)
-on the first frame and reused. A frame that fails is reported with its frame
+from that open stage (what time cannot change converted once: usd_io.stage_cache);
+the kernel is compiled (or loaded from the disk cache) on the first frame and reused,
+and each frame is written while the next one renders (whitted.writer). A frame that fails is reported with its frame
 number and the prim at fault, and the others still render. Every image goes
 to a temporary name and is renamed into place (tracer.atomic), so an
 interrupted run leaves whole frames or none (and the hidden temporary files of

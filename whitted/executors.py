@@ -15,10 +15,11 @@ import time
 from collections.abc import Iterator
 from typing import Protocol
 
-from whitted.job import INTERRUPTED, SKIPPED, FrameRecord, SceneState, attempt, emit, incomplete_outputs, \
-    is_complete, job_record, job_size, scene_failed
+from whitted.job import INTERRUPTED, SKIPPED, FrameRecord, SceneState, emit, failed_record, incomplete_outputs, \
+    is_complete, job_record, job_size, render_frame, scene_failed
 from whitted.options import RenderOptions
 from whitted.plan import Job, ScenePlan
+from whitted.writer import FrameWriter
 
 
 class Executor(Protocol):
@@ -55,21 +56,41 @@ def pending(options: RenderOptions, plans: list[ScenePlan], report, progress,
 
 
 class LocalExecutor:
-    """Every job in this process, one after another; the kernel compiles once and is reused."""
+    """Every job in this process, one after another; the kernel compiles once and is reused. Each frame's
+    images are written on a thread while the next frame renders (`whitted.writer`)."""
 
     def __init__(self, options: RenderOptions, single: bool):
         self.options, self.single = options, single
 
     def run(self, plans: list[ScenePlan], report, progress, records: list[FrameRecord]) -> None:
         states: dict[str, SceneState] = {}
-        for sp, job in pending(self.options, plans, report, progress, records.append):
-            state = states.setdefault(str(sp.path), SceneState())
-            t0 = time.perf_counter()
-            try:
-                rec = attempt(self.options, sp.stage, job, state, report, self.single, progress=progress)
-            except KeyboardInterrupt:
-                records.append(job_record(job, INTERRUPTED, seconds=time.perf_counter() - t0))
-                raise
-            emit(rec, job, report)
-            records.append(rec)
-            progress.advance()
+        writer = FrameWriter(report, progress, records, self.single)
+        settled = writer.settling(report)
+        current = None
+        try:
+            for sp, job in pending(self.options, plans, settled, progress, writer.record):
+                state = states.setdefault(str(sp.path), SceneState())
+                for other in states.values():
+                    if other is not state:
+                        other.cache = None   # a scene's stage and its conversion cache go with its last frame
+                current = (job, time.perf_counter())
+                try:
+                    frame = render_frame(self.options, sp.stage, job, state, settled, progress=progress)
+                except Exception as exc:   # a bad input (or a bug): this frame failed, the others go on
+                    writer.settle()
+                    rec = failed_record(job, exc, current[1], report)
+                    emit(rec, job, report)
+                    writer.record(rec)
+                    progress.advance()
+                else:
+                    progress.advance()
+                    writer.submit(frame)
+                current = None
+            writer.settle()
+        except KeyboardInterrupt:
+            writer.settle_after_interrupt()
+            if current is not None:
+                records.append(job_record(current[0], INTERRUPTED, seconds=time.perf_counter() - current[1]))
+            raise
+        finally:
+            writer.close()

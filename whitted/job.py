@@ -40,6 +40,7 @@ class FrameRecord:
     jit_seconds: float = 0.0
     trace_seconds: float = 0.0
     error: str | None = None
+    recorded: float = field(default_factory=time.time)   # Unix time the outcome was known (outputs complete)
 
 
 def job_record(job: Job, status: str, **kw) -> FrameRecord:
@@ -88,10 +89,19 @@ def incomplete_outputs(job: Job) -> list[Path]:
 
 @dataclass
 class SceneState:
-    """What one scene's frames share: warnings already shown, the effect set last printed."""
+    """What one scene's frames share: warnings already shown, the effect set last printed, and the
+    conversion results that time cannot change (`usd_io.stage_cache`)."""
 
     seen: set[str] = field(default_factory=set)
     effects: tuple | None = None
+    cache: object = None   # a usd_io.stage_cache.StageCache of the open stage, or None
+
+    def stage_cache(self, stage):
+        """The StageCache of `stage` (a new one for a stage not seen before)."""
+        from usd_io.stage_cache import StageCache
+        if self.cache is None or self.cache.stage is not stage:
+            self.cache = StageCache(stage)
+        return self.cache
 
     def warn_once(self, text: str, report) -> None:
         if text not in self.seen:
@@ -99,17 +109,41 @@ class SceneState:
             report.warn(text)
 
 
-def render_job(options: RenderOptions, stage, job: Job, state: SceneState, report, single: bool,
-               progress=None) -> FrameRecord:
-    """Load, render and write one job from the open `stage`; raises the packages' errors. `progress`
-    (a `whitted.progress.Progress`, or None) follows the frame's tiles as Whitted renders them, and is
-    cleared before the job's own lines."""
-    from tracer.image import write_image
+@dataclass
+class Rendered:
+    """A frame rendered and not yet written: the image its outputs get and what its lines and record say."""
+
+    job: Job
+    image: np.ndarray
+    metadata: dict
+    window: tuple[int, int, int, int] | None
+    started: float                 # perf_counter at the start of the load
+    times: str                     # the detail line of times, the write's still to come
+    lines: list[str]               # the detail lines after it: rays, sampling
+    numbers: dict                  # FrameRecord's rays, rays_per_second, load, jit and trace seconds
+    bad: int                       # NaN or infinite samples dropped
+
+
+@dataclass
+class Written:
+    """What writing a frame's outputs came to: the perf_counter and Unix time it ended, its warnings."""
+
+    finished: float
+    recorded: float
+    seconds: float
+    warnings: list[str]
+
+
+def render_frame(options: RenderOptions, stage, job: Job, state: SceneState, report,
+                 progress=None) -> Rendered:
+    """Load and render one job from the open `stage` (nothing written yet); raises the packages' errors.
+    `progress` (a `whitted.progress.Progress`, or None) follows the frame's tiles as Whitted renders them,
+    and is cleared before the job's own lines."""
     from usd_io import load_scene
-    say = report.info if single else report.detail
     t0 = time.perf_counter()
     conv = load_scene(job.scene, frame=job.frame, camera=job.camera, width=job.width, height=job.height,
-                      stage=stage, conform=job.conform, settings=job.settings, **options.load_options())
+                      stage=stage, conform=job.conform, settings=job.settings, cache=state.stage_cache(stage),
+                      **options.load_options())
     t_load = time.perf_counter() - t0
     for w in conv.warnings:
         state.warn_once(w, report)
@@ -123,6 +157,9 @@ def render_job(options: RenderOptions, stage, job: Job, state: SceneState, repor
         res = render_povray(scene, threads=options.threads, timeout=options.timeout,
                             antialias=tuple(povray_options(scene.settings)))
         image, trace, rays, jit, bad = res.image, res.wall_seconds, 0, 0.0, 0
+        times = (f"time: load {t_load:.2f}s, povray process {res.wall_seconds:.2f}s (POV-Ray trace time "
+                 f"{'not reported' if res.trace_seconds is None else f'{res.trace_seconds:.2f}s'})")
+        lines = []
     else:
         from tracer.render import render
         result = render(scene, all_effects=options.all_effects,
@@ -135,36 +172,59 @@ def render_job(options: RenderOptions, stage, job: Job, state: SceneState, repor
             report.warn(f"frame {job.label}: {w}")
         st = result.stats
         image, trace, rays, jit, bad = result.image, st.trace_seconds, st.rays, st.jit_seconds, st.nonfinite_samples
+        times = (f"time: load {t_load:.2f}s, jit {st.jit_seconds:.2f}s, build {st.build_seconds:.2f}s, "
+                 f"trace {st.trace_seconds:.2f}s")
+        lines = [f"rays: {st.rays:,} ({st.camera_rays:,} camera, {st.secondary_rays:,} secondary, "
+                 f"{st.shadow_rays:,} shadow), {st.rays_per_second / 1e6:.2f} M rays/s"]
+        if result.split is not None:
+            s = scene.settings
+            lines.append(f"adaptive anti-aliasing (threshold {s.aa_threshold:g}, depth {s.aa_depth}): "
+                         f"{st.camera_rays / (s.width * s.height):.2f} samples per pixel, "
+                         f"{np.count_nonzero(result.split) / result.split.size:.1%} of pixels split")
     metadata = render_metadata(scene, trace, options.engine, job.tile)
     window = None
     if job.tile is not None:
         image = job.tile.crop(image)
         window = (job.tile.x0, job.tile.y0, job.tile.width, job.tile.height)
+    numbers = dict(rays=rays, rays_per_second=rays / trace if trace > 0 else 0.0, load_seconds=t_load,
+                   jit_seconds=jit, trace_seconds=trace)
+    return Rendered(job, image, metadata, window, t0, times, lines, numbers, bad)
+
+
+def write_frame(frame: Rendered) -> Written:
+    """Write every output of a rendered frame (atomically, tracer.image); touches no reporter, so that
+    it may run on a thread of its own (whitted.writer). Raises the image writer's errors."""
+    from tracer.image import write_image
+    warnings: list[str] = []
     t1 = time.perf_counter()
-    for out in job.outputs:
-        write_image(out, image, metadata, window=window)
+    for out in frame.job.outputs:
+        write_image(out, frame.image, frame.metadata, window=frame.window, warn=warnings.append)
+    end = time.perf_counter()
+    return Written(end, time.time(), end - t1, warnings)
+
+
+def finish_frame(frame: Rendered, written: Written, report, single: bool) -> FrameRecord:
+    """The frame's warnings and detail lines once its outputs are written, and its record."""
+    say = report.info if single else report.detail
+    for w in written.warnings:
+        report.warn(w)
+    for out in frame.job.outputs:
         say(f"wrote {out}")
-    t_write = time.perf_counter() - t1
-    if options.engine == "povray":
-        say(f"time: load {t_load:.2f}s, povray process {res.wall_seconds:.2f}s (POV-Ray trace time "
-            f"{'not reported' if res.trace_seconds is None else f'{res.trace_seconds:.2f}s'}), "
-            f"write {t_write:.2f}s")
-    else:
-        say(f"time: load {t_load:.2f}s, jit {st.jit_seconds:.2f}s, build {st.build_seconds:.2f}s, "
-            f"trace {st.trace_seconds:.2f}s, write {t_write:.2f}s")
-        say(f"rays: {st.rays:,} ({st.camera_rays:,} camera, {st.secondary_rays:,} secondary, "
-            f"{st.shadow_rays:,} shadow), {st.rays_per_second / 1e6:.2f} M rays/s")
-        if result.split is not None:
-            s = scene.settings
-            say(f"adaptive anti-aliasing (threshold {s.aa_threshold:g}, depth {s.aa_depth}): "
-                f"{st.camera_rays / (s.width * s.height):.2f} samples per pixel, "
-                f"{np.count_nonzero(result.split) / result.split.size:.1%} of pixels split")
-    rec = job_record(job, DONE, seconds=time.perf_counter() - t0, rays=rays,
-                     rays_per_second=rays / trace if trace > 0 else 0.0, load_seconds=t_load, jit_seconds=jit,
-                     trace_seconds=trace)
-    if bad:
-        rec.status, rec.error = FAILED, f"{bad} samples were NaN or infinite (image written without them)"
+    say(f"{frame.times}, write {written.seconds:.2f}s")
+    for line in frame.lines:
+        say(line)
+    rec = job_record(frame.job, DONE, seconds=written.finished - frame.started, recorded=written.recorded,
+                     **frame.numbers)
+    if frame.bad:
+        rec.status, rec.error = FAILED, f"{frame.bad} samples were NaN or infinite (image written without them)"
     return rec
+
+
+def render_job(options: RenderOptions, stage, job: Job, state: SceneState, report, single: bool,
+               progress=None) -> FrameRecord:
+    """Load, render and write one job from the open `stage`, on this thread; raises the packages' errors."""
+    frame = render_frame(options, stage, job, state, report, progress)
+    return finish_frame(frame, write_frame(frame), report, single)
 
 
 def _say_effects(fx, state: SceneState, report) -> None:
@@ -185,15 +245,21 @@ def attempt(options: RenderOptions, stage, job: Job, state: SceneState, report, 
     t0 = time.perf_counter()
     try:
         return render_job(options, stage, job, state, report, single, progress)
-    except input_errors() as exc:
-        return job_record(job, FAILED, seconds=time.perf_counter() - t0, error=str(exc))
     except Exception as exc:
-        if not bugs_fail:
+        if not bugs_fail and not isinstance(exc, input_errors()):
             raise
-        if report.verbose:
-            traceback.print_exc(file=report.stream)
-        return job_record(job, FAILED, seconds=time.perf_counter() - t0,
-                          error=f"internal error: {type(exc).__name__}: {exc}")
+        return failed_record(job, exc, t0, report)
+
+
+def failed_record(job: Job, exc: Exception, started: float, report) -> FrameRecord:
+    """The failed record of a job that raised `exc`: a bad input's own message, else an internal error
+    (its traceback on the report's stream with -v)."""
+    if isinstance(exc, input_errors()):
+        return job_record(job, FAILED, seconds=time.perf_counter() - started, error=str(exc))
+    if report.verbose:
+        traceback.print_exception(exc, file=report.stream)
+    return job_record(job, FAILED, seconds=time.perf_counter() - started,
+                      error=f"internal error: {type(exc).__name__}: {exc}")
 
 
 def frame_line(rec: FrameRecord, label: str) -> str:
