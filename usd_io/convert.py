@@ -103,7 +103,7 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
 
     levels = SubdivLevels(subdiv_level, lambda: chosen_camera()[0], settings.width, settings.height, report)
     materials = MaterialTable(builder, time, report, Looks(stage, report), cache)
-    GeometryEmitter(builder, materials, transforms, time, report, levels).add(found)
+    GeometryEmitter(builder, materials, transforms, time, report, levels, cache).add(found)
     bounds = frame_bounds()
     scene_camera, camera_path = chosen_camera()
     fade = fade_distance(bounds)

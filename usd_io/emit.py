@@ -24,6 +24,7 @@ from tracer.builder import SceneBuilder
 from usd_io import geometry, instancer
 from usd_io.materials import MaterialTable
 from usd_io.report import Report
+from usd_io.stage_cache import StageCache, reuse
 from usd_io.subdiv_level import SubdivLevels
 from usd_io.traverse import Found, walk
 from usd_io.xforms import Transforms, invertible
@@ -35,9 +36,11 @@ class GeometryEmitter:
     """Adds gprims to a SceneBuilder, sharing mesh prototypes between copies."""
 
     def __init__(self, builder: SceneBuilder, materials: MaterialTable, transforms: Transforms,
-                 time: Usd.TimeCode, report: Report, levels: SubdivLevels | None = None):
+                 time: Usd.TimeCode, report: Report, levels: SubdivLevels | None = None,
+                 cache: StageCache | None = None):
         self._builder, self._materials, self._transforms = builder, materials, transforms
         self._time, self._report, self._levels = time, report, levels
+        self._cache = cache   # static meshes' triangles from earlier frames (usd_io.stage_cache)
         self._meshes: dict[tuple, geometry.TriMesh | None] = {}  # (source, uv primvar, colours) -> triangles
         self._prototypes: dict[tuple, int] = {}                # (source path, materials) -> prototype
 
@@ -97,9 +100,12 @@ class GeometryEmitter:
         if key not in self._meshes:
             if prim.GetTypeName() == "Mesh":
                 level = self._levels.for_copies(str(prim.GetPath()), worlds) if self._levels else 0
-                self._meshes[key] = geometry.mesh(prim, self._time, self._report, uv_name, level, colours)
+                self._meshes[key] = reuse(self._cache, ("mesh", str(prim.GetPath()), uv_name, colours, level), prim,
+                                          self._report, lambda report: geometry.mesh(prim, self._time, report,
+                                                                                     uv_name, level, colours))
             else:
-                self._meshes[key] = geometry.plane(prim, self._time, self._report)
+                self._meshes[key] = reuse(self._cache, ("plane", str(prim.GetPath())), prim, self._report,
+                                          lambda report: geometry.plane(prim, self._time, report))
         tri = self._meshes[key]
         if tri is None:
             return None

@@ -41,8 +41,8 @@ from pxr import Sdr, Usd, UsdGeom, UsdShade
 from tracer import scene as S
 from tracer.builder import SceneBuilder
 from usd_io import materialx, mtlx_surface, valuetypes
-from usd_io.report import Recording, Report, UsdLoadError, replay
-from usd_io.stage_cache import StageCache
+from usd_io.report import Report, UsdLoadError
+from usd_io.stage_cache import StageCache, reuse
 from usd_io.textures import TextureReader
 from usd_io.values import describe, same_kind
 
@@ -156,20 +156,8 @@ class MaterialTable:
         key = ("material", str(prim.GetPrimInPrototype().GetPath()) if prim.IsInstanceProxy() else path)
         if key in self._rows:
             return self._rows[key]
-        reused = self._cache.materials.get(key) if self._cache is not None else None
-        if reused is not None:   # a static material without textures, read in an earlier frame
-            calls, values = reused
-            replay(calls, self._report)
-            bindings = {}
-        else:
-            recording = Recording(self._report)
-            report, self._report = self._report, recording
-            try:
-                values, bindings = self._surface(material, prim, path)
-            finally:
-                self._report = report
-            if self._cache is not None and not any(bindings.values()) and self._cache.is_static(prim):
-                self._cache.materials[key] = (recording.calls, values)
+        values, bindings = reuse(self._cache, key, prim, self._report, lambda report: self._surface(
+            material, prim, path, report), keep=lambda result: not any(result[1].values()))   # no textures
         if values is None:
             self._rows[key] = self._default()
             return self._rows[key]
@@ -188,9 +176,16 @@ class MaterialTable:
         self._uv_names[row] = names[0]
         return row
 
-    def _surface(self, material: UsdShade.Material, prim: Usd.Prim, path: str) -> tuple[dict | None, dict]:
+    def _surface(self, material: UsdShade.Material, prim: Usd.Prim, path: str, report) -> tuple[dict | None, dict]:
         """The material's UsdPreviewSurface values (None: no such surface, drawn with the default) and
-        the texture bindings of its mapped inputs (`usd_io.textures`)."""
+        the texture bindings of its mapped inputs (`usd_io.textures`); its warnings go to `report`."""
+        saved, self._report = self._report, report
+        try:
+            return self._read_surface(material, prim, path)
+        finally:
+            self._report = saved
+
+    def _read_surface(self, material: UsdShade.Material, prim: Usd.Prim, path: str) -> tuple[dict | None, dict]:
         shader, _, _ = material.ComputeSurfaceSource()
         if not shader or shader.GetShaderId() != "UsdPreviewSurface":
             what = f"shader {shader.GetShaderId() or shader.GetPath()}" if shader else "no surface shader"

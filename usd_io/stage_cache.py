@@ -6,12 +6,15 @@ same Scene, array for array, as the frame converted on its own:
 
 - a UsdPreviewSurface material without textures whose prims (the Material and everything below it)
   have no attribute that might vary over time (`UsdAttribute.ValueMightBeTimeVarying`) and no
-  connection leaving that subtree: its resolved inputs and the warnings met reading them, replayed
-  into each frame's material table (`usd_io.materials`); material bindings are relationships, which
-  have no time samples;
+  connection leaving that subtree: its resolved inputs (`usd_io.materials`); material bindings are
+  relationships, which have no time samples;
+- the triangles of a Mesh or Plane whose prim and subsets are static in the same sense, per primvar
+  of texture coordinates, subdivision level and corner colours (`usd_io.emit`; where it is drawn,
+  its transforms and materials are read each frame);
 - decoded texture files, by path, colour space and the file's size and modification time.
 
-Anything else (transforms, points, lights, the camera, textured materials) is read again each frame.
+A result reused brings the warnings met computing it (`usd_io.report.Recording`). Anything else
+(transforms, lights, the camera, textured materials, bounds) is read again each frame.
 """
 
 from __future__ import annotations
@@ -20,13 +23,15 @@ import os
 
 from pxr import Usd
 
+from usd_io.report import Recording, replay
+
 
 class StageCache:
     """Time-independent conversion results of one open stage, reused from frame to frame."""
 
     def __init__(self, stage: Usd.Stage):
         self.stage = stage
-        self.materials: dict = {}   # material key -> (recorded report calls, resolved values or None)
+        self.results: dict = {}   # key -> (the report calls met computing it, the result) of a static prim
         self._static: dict[str, bool] = {}
         self._decoded: dict = {}
 
@@ -37,6 +42,19 @@ class StageCache:
         if path not in self._static:
             self._static[path] = static_subtree(prim)
         return self._static[path]
+
+    def reuse(self, key, prim: Usd.Prim, report, make, keep=lambda result: True):
+        """`make(report)`, computed once while `prim` is static (`is_static`) and `keep(result)`; a
+        result reused replays its warnings into `report`."""
+        if key in self.results:
+            calls, result = self.results[key]
+            replay(calls, report)
+            return result
+        recording = Recording(report)
+        result = make(recording)
+        if keep(result) and self.is_static(prim):
+            self.results[key] = (recording.calls, result)
+        return result
 
     def decoded(self, file_path: str, space: str, decode):
         """`decode()` (a texture's pixels, or the ImageError reading it gave) once per file, colour
@@ -63,3 +81,8 @@ def static_subtree(prim: Usd.Prim) -> bool:
             if any(not target.GetPrimPath().HasPrefix(root) for target in attr.GetConnections()):
                 return False
     return True
+
+
+def reuse(cache: StageCache | None, key, prim: Usd.Prim, report, make, keep=lambda result: True):
+    """`cache.reuse(...)`, or simply `make(report)` without a cache."""
+    return make(report) if cache is None else cache.reuse(key, prim, report, make, keep)

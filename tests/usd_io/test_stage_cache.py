@@ -41,8 +41,10 @@ def test_animated_stage_frames_match_fresh_conversions(tmp_path):
     for f, conv in zip(frames, converted):
         assert_same(conv, alone(path, f))
     # the static untextured material is reused; the animated one, the one reading an animated input
-    # outside itself and the textured one are converted every frame
-    assert set(cache.materials) == {("material", "/Looks/Still")}
+    # outside itself and the textured one are converted every frame; the floor's triangles are reused
+    # (one entry per subdivision level the moving camera asked for), the wave's moving points are not
+    assert {key for key in cache.results if key[0] == "material"} == {("material", "/Looks/Still")}
+    assert {key[1] for key in cache.results if key[0] == "mesh"} == {"/World/Floor"}
     assert "UsdPreviewSurface input clearcoat is not supported (ignored): /Looks/Still (1 material)" in \
         converted[-1].warnings
 
@@ -67,7 +69,8 @@ def test_orbit_frames_match_fresh_conversions():
     converted, cache = batch(ORBIT, frames)
     for f, conv in zip(frames, converted):
         assert_same(conv, alone(ORBIT, f))
-    assert len(cache.materials) == 4   # the demo's four materials are static
+    assert sum(key[0] == "material" for key in cache.results) == 4   # the demo's materials are static
+    assert {key[1] for key in cache.results if key[0] == "mesh"} == {"/World/Floor"}
 
 
 def test_a_texture_rewritten_between_frames_is_read_again(tmp_path):
