@@ -2,6 +2,7 @@
 per frame, cold and warm kernel cache, and POV-Ray's own animation loop on the same frames.
 
     .venv/bin/python benchmarks/batch.py [--frames 1:24] [--res 320 240] [--spp 1] [--no-pov]
+    .venv/bin/python benchmarks/batch.py --against /tmp/old-checkout [--repeats 5]
 
 The scene is benchmarks/data/anim_orbit.usda (the demo scene with an orbiting camera, a moving
 ball and a dimming light). Times are wall clock around whole processes; "first frame" is from
@@ -12,6 +13,13 @@ POV-Ray: Whitted's SDL writer emits numbers, not clock expressions, so the anima
 (+KFI1 +KFFn) renders a master file that #includes one exported SDL per frame
 (`frame_<frame_number>.pov`): one povray process, POV's animation loop, the same frames.
 Both engines run on all cores, 1 spp (POV-Ray -A), EXR output.
+
+What a batch adds per frame on top of the trace (the bar: at most 10 %), from the warm chunk: the
+steady spacing of frames 2..n, (mtime(n) - mtime(2)) / (n - 2), minus the mean trace time (`--stats`
+trace_seconds: the kernel's threads, start to join) of frames 3..n, the frames whose work fills those
+intervals; the ratio is that over the trace time. `--against CHECKOUT` runs only the warm chunk,
+alternating this checkout and another one (each with its own warm kernel cache, after one run to warm
+it), `--repeats` times each, and prints both medians.
 
 Prints a markdown table and the machine it ran on.
 """
@@ -46,6 +54,43 @@ def whitted_cmd() -> list[str]:
     return [sys.executable, "-m", "whitted.cli"]
 
 
+def overhead(outputs: list[Path], stats: Path) -> dict:
+    """Steady frame spacing (frames 2..n, from the files' mtimes), mean trace seconds of frames 3..n, the
+    overhead per frame (spacing - trace) and its ratio to the trace."""
+    import json
+    times = [p.stat().st_mtime for p in outputs]
+    trace = [f["trace_seconds"] for f in json.loads(stats.read_text())["frames"]][2:]
+    spacing = (times[-1] - times[1]) / (len(times) - 2)
+    mean = sum(trace) / len(trace)
+    return {"spacing": spacing, "trace": mean, "overhead": spacing - mean, "ratio": (spacing - mean) / mean}
+
+
+def chunk_run(root: Path, out: Path, frames: str, n_frames: list, common: list[str], env=None) -> dict:
+    """One warm chunk of `root`'s checkout into `out`: run()'s numbers and overhead()'s."""
+    out.mkdir()
+    outs = [out / f"f.{int(f):04d}.exr" for f in n_frames]
+    r = run([sys.executable, "-m", "whitted.cli", "render", str(SCENE), "-o", str(out / "f.####.exr"), "--frames",
+             frames, *common, "--stats", str(out / "stats.json")], outs, dict(env or os.environ, PYTHONPATH=str(root)),
+            cwd=root)
+    return {**r, **overhead(outs, out / "stats.json")} if len(outs) > 2 else r
+
+
+def against(other: Path, frames: str, n_frames: list, common: list[str], repeats: int, tmp: Path) -> None:
+    """This checkout and `other`, warm chunks alternated; medians of the overhead figures."""
+    runs = {ROOT: [], other: []}
+    for k in range(repeats + 1):
+        for i, root in enumerate(runs):
+            r = chunk_run(root, tmp / f"{k}-{i}", frames, n_frames, common)
+            if k:   # the first round warms each checkout's kernel cache
+                runs[root].append(r)
+    print("| checkout | runs | per frame s | trace s | overhead ms/frame | overhead / trace |")
+    print("|---|---|---|---|---|---|")
+    for root, rs in runs.items():
+        med = {key: statistics.median(r[key] for r in rs) for key in ("spacing", "trace", "overhead", "ratio")}
+        print(f"| {root} | {len(rs)} | {med['spacing']:.4f} | {med['trace']:.4f} | {med['overhead'] * 1e3:.1f} | "
+              f"{med['ratio']:.1%} |")
+
+
 def run(cmd: list[str], outputs: list[Path], env: dict | None = None, cwd=None) -> dict:
     """Run `cmd`; wall seconds, first-output latency and steady per-output spacing (from mtimes)."""
     t0 = time.time()
@@ -63,6 +108,8 @@ def main() -> int:
     ap.add_argument("--res", nargs=2, type=int, default=(320, 240))
     ap.add_argument("--spp", type=int, default=1)
     ap.add_argument("--no-pov", action="store_true")
+    ap.add_argument("--against", type=Path, help="another checkout: alternate warm chunks of both")
+    ap.add_argument("--repeats", type=int, default=5, help="warm chunks of each checkout with --against")
     a = ap.parse_args()
     from usd_io.framespec import parse_frame_spec
     frames = parse_frame_spec(a.frames)
@@ -72,15 +119,15 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        if a.against is not None:
+            print(f"machine: {machine()}")
+            print(f"scene: {SCENE.relative_to(ROOT)}, frames {a.frames} ({n}), {w}x{h}, {a.spp} spp\n")
+            against(a.against.resolve(), a.frames, frames, common, a.repeats, tmp)
+            return 0
         env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp / "numba-cache"))   # empty: the first run compiles
 
         def chunk(name):
-            out = tmp / name
-            out.mkdir()
-            outs = [out / f"f.{int(f):04d}.exr" for f in frames]
-            r = run(whitted_cmd() + ["render", str(SCENE), "-o", str(out / "f.####.exr"), "--frames", a.frames,
-                                     *common], outs, env, cwd=ROOT)
-            return r
+            return chunk_run(ROOT, tmp / name, a.frames, frames, common, env)
 
         cold = chunk("cold")
         rows.append(("Whitted, 1 process, cold kernel cache", 1, cold))
@@ -107,6 +154,9 @@ def main() -> int:
     print(f"\nWarm process start to the first frame: {warm['first']:.2f} s; the same with a cold kernel cache "
           f"(compiling): {cold['first']:.2f} s; chunked vs one process per frame: "
           f"{rows[2][2]['wall'] / warm['wall']:.1f}x faster.")
+    if "overhead" in warm:
+        print(f"\nA batch adds {warm['overhead'] * 1e3:.1f} ms per frame on top of the trace ({warm['ratio']:.1%} of "
+              f"its {warm['trace']:.3f} s; warm chunk, steady frames 2..{n}: spacing {warm['spacing']:.3f} s).")
     return 0
 
 
