@@ -18,7 +18,7 @@ PointInstancer prototype by "<instancer>[<instance number>]:<prim path>".
 from __future__ import annotations
 
 import numpy as np
-from pxr import Usd
+from pxr import Usd, UsdGeom
 
 from tracer.builder import SceneBuilder
 from usd_io import geometry, instancer
@@ -100,9 +100,7 @@ class GeometryEmitter:
         if key not in self._meshes:
             if prim.GetTypeName() == "Mesh":
                 level = self._levels.for_copies(str(prim.GetPath()), worlds) if self._levels else 0
-                self._meshes[key] = reuse(self._cache, ("mesh", str(prim.GetPath()), uv_name, colours, level), prim,
-                                          self._report, lambda report: geometry.mesh(prim, self._time, report,
-                                                                                     uv_name, level, colours))
+                self._meshes[key] = self._mesh(prim, uv_name, level, colours)
             else:
                 self._meshes[key] = reuse(self._cache, ("plane", str(prim.GetPath())), prim, self._report,
                                           lambda report: geometry.plane(prim, self._time, report))
@@ -119,6 +117,17 @@ class GeometryEmitter:
                 tri.points, tri.triangles, material, corner_normals=tri.corner_normals,
                 corner_uvs=tri.corner_uvs, name=source, corner_colours=self._clamped(tri.corner_colours, prim))
         return self._prototypes[key]
+
+    def _mesh(self, prim: Usd.Prim, uv_name: str, level, colours: bool) -> geometry.TriMesh | None:
+        """geometry.mesh, reused from an earlier frame (usd_io.stage_cache) when the mesh is static and its
+        level cannot follow the camera: a fixed level, or a mesh that is not a subdivision surface."""
+        def make(report):
+            return geometry.mesh(prim, self._time, report, uv_name, level, colours)
+        if callable(level):
+            if UsdGeom.Mesh(prim).GetSubdivisionSchemeAttr().Get(self._time) != UsdGeom.Tokens.none:
+                return make(self._report)   # the default level depends on where the camera is
+            level = None                   # never asked for
+        return reuse(self._cache, ("mesh", str(prim.GetPath()), uv_name, colours, level), prim, self._report, make)
 
     def _corner_colours_apply(self, prim: Usd.Prim, rows: np.ndarray) -> bool:
         """Whether the mesh takes its varying displayColor per corner: every face draws the display row."""

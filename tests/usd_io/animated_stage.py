@@ -1,6 +1,6 @@
 """A small stage in which a material input, a mesh's points, a light and the camera are animated, beside
-static materials (one textured, one with warnings) and a material reading an animated input outside
-itself; and `scene_differences`, which compares two converted Scenes array for array, bit for bit."""
+static materials (one textured, one with warnings), a material reading an animated input outside
+itself, a static mesh and a static subdivision surface whose default level follows the camera; and `scene_differences`, which compares two converted Scenes array for array, bit for bit."""
 
 from __future__ import annotations
 
@@ -92,10 +92,18 @@ def Xform "World"
     def Mesh "Floor" (prepend apiSchemas = ["MaterialBindingAPI"])
     {
         rel material:binding = </Looks/Tex>
+        uniform token subdivisionScheme = "none"
         int[] faceVertexCounts = [4]
         int[] faceVertexIndices = [0, 1, 2, 3]
         point3f[] points = [(-4, -1, -4), (4, -1, -4), (4, -1, 4), (-4, -1, 4)]
         texCoord2f[] primvars:st = [(0, 0), (1, 0), (1, 1), (0, 1)] (interpolation = "vertex")
+    }
+    def Mesh "Cushion" (prepend apiSchemas = ["MaterialBindingAPI"])
+    {
+        rel material:binding = </Looks/Still>
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(-0.066, 1, -3), (0.066, 1, -3), (0.066, 1.132, -3), (-0.066, 1.132, -3)]
     }
     def Sphere "Ball" (prepend apiSchemas = ["MaterialBindingAPI"])
     {

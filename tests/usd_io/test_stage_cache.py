@@ -41,10 +41,10 @@ def test_animated_stage_frames_match_fresh_conversions(tmp_path):
     for f, conv in zip(frames, converted):
         assert_same(conv, alone(path, f))
     # the static untextured material is reused; the animated one, the one reading an animated input
-    # outside itself and the textured one are converted every frame; the floor's triangles are reused
-    # (one entry per subdivision level the moving camera asked for), the wave's moving points are not
+    # outside itself and the textured one are converted every frame; the static floor's triangles are
+    # reused, the wave (moving points, a subdivision level that follows the camera) is converted again
     assert {key for key in cache.results if key[0] == "material"} == {("material", "/Looks/Still")}
-    assert {key[1] for key in cache.results if key[0] == "mesh"} == {"/World/Floor"}
+    assert [key for key in cache.results if key[0] == "mesh"] == [("mesh", "/World/Floor", "st", False, None)]
     assert "UsdPreviewSurface input clearcoat is not supported (ignored): /Looks/Still (1 material)" in \
         converted[-1].warnings
 
@@ -62,6 +62,10 @@ def test_the_animated_parts_do_change_between_frames(tmp_path):
     assert not np.array_equal(a.lights.radiance, b.lights.radiance)
     assert not np.array_equal(a.camera.eye, b.camera.eye)
     assert not np.array_equal(a.meshes.prototypes[0].points, b.meshes.prototypes[0].points)
+    # the static subdivision surface's default level follows the camera (it comes nearer)
+    cushion = a.meshes.names.index("/World/Cushion")
+    assert len(a.meshes.prototypes[a.meshes.prototype[cushion]].triangles) < \
+        len(b.meshes.prototypes[b.meshes.prototype[cushion]].triangles)
 
 
 def test_orbit_frames_match_fresh_conversions():
@@ -70,7 +74,7 @@ def test_orbit_frames_match_fresh_conversions():
     for f, conv in zip(frames, converted):
         assert_same(conv, alone(ORBIT, f))
     assert sum(key[0] == "material" for key in cache.results) == 4   # the demo's materials are static
-    assert {key[1] for key in cache.results if key[0] == "mesh"} == {"/World/Floor"}
+    assert [key for key in cache.results if key[0] == "mesh"] == [("mesh", "/World/Floor", "st", False, None)]
 
 
 def test_a_texture_rewritten_between_frames_is_read_again(tmp_path):
