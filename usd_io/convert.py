@@ -107,7 +107,7 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     bounds = frame_bounds()
     scene_camera, camera_path = chosen_camera()
     fade = fade_distance(bounds)
-    add_lights(found.lights, time, transforms, builder, fade, report)
+    add_lights(found.lights, time, transforms, builder, fade, report, cache)
     if builder.light_count == 0 and not builder.has_environment:   # a dome alone lights the stage
         add_default_light(scene_camera, bounds, builder, fade, report, unsupported_only=bool(found.lights))
     atmosphere = read_fog(render_settings, time, report)

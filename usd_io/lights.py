@@ -59,6 +59,7 @@ from tracer.colour_science import import_colour
 from tracer.image import ImageError, read_image
 from usd_io.assets import asset_file
 from usd_io.report import Report, UsdLoadError
+from usd_io.stage_cache import StageCache
 from usd_io.values import finite_number
 from usd_io.xforms import Transforms
 
@@ -74,8 +75,9 @@ _UNIFORM_SCALE_TOLERANCE = 1e-6
 
 
 def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
-               fade_distance: float, report: Report) -> None:
-    """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder."""
+               fade_distance: float, report: Report, stage_cache: StageCache | None = None) -> None:
+    """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder; `stage_cache` (a
+    `usd_io.stage_cache.StageCache`) keeps a dome's texture from frame to frame."""
     dome = None
     for prim in prims:
         path = str(prim.GetPath())
@@ -92,7 +94,7 @@ def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: Scene
                             "is supported, skipped")
                 continue
             dome = path
-            add_dome(prim, time, transforms, builder, report)
+            add_dome(prim, time, transforms, builder, report, stage_cache)
             continue
         world = transforms.world(prim)
         normalize = bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time))
@@ -173,19 +175,21 @@ def dome_rotation(prim: Usd.Prim, transforms: Transforms) -> np.ndarray:
 
 
 def add_dome(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
-             report: Report) -> None:
+             report: Report, stage_cache: StageCache | None = None) -> None:
     """The DomeLight `prim` as the scene's environment (see the module docstring)."""
     path = str(prim.GetPath())
     schema = UsdLux.DomeLight_1(prim) if prim.IsA(UsdLux.DomeLight_1) else UsdLux.DomeLight(prim)
-    texture, shown = _dome_texture(prim, schema, time, report)
+    texture, shown = _dome_texture(prim, schema, time, report, stage_cache)
     if prim.GetRelationship("portals") and prim.GetRelationship("portals").GetTargets():
         report.note("DomeLight portals are not supported (ignored)", path, noun="light")
     builder.environment(radiance(prim, time), texture=texture, texture_path=shown,
                         rotation=dome_rotation(prim, transforms), name=path)
 
 
-def _dome_texture(prim: Usd.Prim, schema, time: Usd.TimeCode, report: Report):
-    """(pixels (H,W,3) or None, the file's path for messages), warning about what cannot be used."""
+def _dome_texture(prim: Usd.Prim, schema, time: Usd.TimeCode, report: Report,
+                  stage_cache: StageCache | None = None):
+    """(pixels (H,W,3) or None, the file's path for messages), warning about what cannot be used; the
+    file is read once per version with a `stage_cache`."""
     path = str(prim.GetPath())
     file = asset_file(schema.GetTextureFileAttr(), time)
     if not file:
@@ -195,6 +199,13 @@ def _dome_texture(prim: Usd.Prim, schema, time: Usd.TimeCode, report: Report):
         report.warn(f"{path}: DomeLight texture format {fmt!r} is not supported (only latlong): "
                     f"{file} ignored, the dome uses its colour")
         return None, ""
+    if stage_cache is None:
+        return _read_dome(file, path, report)
+    return stage_cache.from_file(("dome", path), file, report, lambda recording: _read_dome(file, path, recording))
+
+
+def _read_dome(file: str, path: str, report: Report):
+    """`_dome_texture`'s pixels and file, read from `file` (the DomeLight prim `path`'s)."""
     try:
         pixels = read_image(file)
     except ImageError as exc:

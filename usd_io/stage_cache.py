@@ -11,7 +11,8 @@ same Scene, array for array, as the frame converted on its own:
 - the triangles of a Mesh or Plane whose prim and subsets are static in the same sense, per primvar
   of texture coordinates, subdivision level and corner colours (`usd_io.emit`; where it is drawn,
   its transforms and materials are read each frame);
-- decoded texture files, by path, colour space and the file's size and modification time.
+- decoded texture files and dome light images, by path, colour space and the file's size and
+  modification time.
 
 A result reused brings the warnings met computing it (`usd_io.report.Recording`). Anything else
 (transforms, lights, the camera, textured materials, bounds) is read again each frame.
@@ -33,7 +34,7 @@ class StageCache:
         self.stage = stage
         self.results: dict = {}   # key -> (the report calls met computing it, the result) of a static prim
         self._static: dict[str, bool] = {}
-        self._decoded: dict = {}
+        self.files: dict = {}       # (key, file, version) -> (the report calls met reading it, the result)
 
     def is_static(self, prim: Usd.Prim) -> bool:
         """Whether nothing under `prim` (inclusive) can change with time: no attribute that might vary
@@ -56,18 +57,21 @@ class StageCache:
             self.results[key] = (recording.calls, result)
         return result
 
-    def decoded(self, file_path: str, space: str, decode):
-        """`decode()` (a texture's pixels, or the ImageError reading it gave) once per file, colour
-        space and file version (size, modification time)."""
+    def from_file(self, key, file_path: str, report, read):
+        """`read(report)` (a file's pixels, or what reading it gave) once per `key` and version of the file
+        (size, modification time); a result reused replays its warnings into `report`."""
         try:
             st = os.stat(file_path)
             version = (st.st_size, st.st_mtime_ns)
         except OSError:
             version = None
-        key = (file_path, space, version)
-        if key not in self._decoded:
-            self._decoded[key] = decode()
-        return self._decoded[key]
+        key = (key, file_path, version)
+        if key not in self.files:
+            recording = Recording(report)
+            self.files[key] = (recording.calls, read(recording))
+        else:
+            replay(self.files[key][0], report)
+        return self.files[key][1]
 
 
 def static_subtree(prim: Usd.Prim) -> bool:

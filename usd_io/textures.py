@@ -166,7 +166,8 @@ class TextureReader:
                     return read_texture(file_path, space, alpha=True)
                 except ImageError as exc:
                     return exc
-            self._decoded[key] = decode() if self._cache is None else self._cache.decoded(file_path, space, decode)
+            self._decoded[key] = decode() if self._cache is None else \
+                self._cache.from_file(("texture", space), file_path, self._report, lambda report: decode())
         value = self._decoded[key]
         if isinstance(value, ImageError):
             raise value

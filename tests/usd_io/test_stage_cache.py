@@ -101,3 +101,25 @@ def test_a_cache_of_another_stage_is_refused(tmp_path):
         assert "another stage" in str(exc)
     else:
         raise AssertionError("a cache of another stage was used")
+
+
+def test_a_dome_image_is_read_once_and_its_warnings_come_every_frame(tmp_path):
+    import OpenImageIO as oiio
+    sky = np.full((4, 8, 3), 0.5, dtype=np.float32)
+    sky[1, 2, 0] = np.nan
+    out = oiio.ImageOutput.create(str(tmp_path / "sky.exr"))
+    assert out.open(str(tmp_path / "sky.exr"), oiio.ImageSpec(8, 4, 3, oiio.FLOAT)) and out.write_image(sky)
+    assert out.close()
+    path = tmp_path / "dome.usda"
+    path.write_text(write_animated(tmp_path).read_text() + '''
+def DomeLight "Sky"
+{
+    asset inputs:texture:file = @./sky.exr@
+    float inputs:intensity.timeSamples = {1: 1, 3: 2}
+}
+''')
+    converted, cache = batch(path, [1, 2, 3])
+    for f, conv in zip([1, 2, 3], converted):
+        assert_same(conv, alone(path, f))
+        assert any("NaN or infinite texels" in w for w in conv.warnings)
+    assert sorted(key[0] for key in cache.files) == [("dome", "/Sky"), ("texture", "auto")]   # one read each
