@@ -78,26 +78,19 @@ class FrameWriter:
 
 
 class SettlingReport:
-    """A reporter that calls `settle()` before every message, and is `report` otherwise."""
+    """A reporter that calls `settle()` before every message (`MESSAGES`), and is `report` otherwise."""
+
+    MESSAGES = frozenset({"info", "detail", "warn", "error"})
 
     def __init__(self, report, settle):
         self._report, self._settle = report, settle
 
     def __getattr__(self, name):
-        return getattr(self._report, name)
+        attr = getattr(self._report, name)
+        if name not in self.MESSAGES:
+            return attr
 
-    def info(self, text: str) -> None:
-        self._settle()
-        self._report.info(text)
-
-    def detail(self, text: str) -> None:
-        self._settle()
-        self._report.detail(text)
-
-    def warn(self, text: str) -> None:
-        self._settle()
-        self._report.warn(text)
-
-    def error(self, text: str) -> None:
-        self._settle()
-        self._report.error(text)
+        def say(text: str) -> None:
+            self._settle()
+            attr(text)
+        return say
