@@ -18,12 +18,13 @@ PointInstancer prototype by "<instancer>[<instance number>]:<prim path>".
 from __future__ import annotations
 
 import numpy as np
-from pxr import Usd
+from pxr import Usd, UsdGeom
 
 from tracer.builder import SceneBuilder
 from usd_io import geometry, instancer
 from usd_io.materials import MaterialTable
 from usd_io.report import Report
+from usd_io.stage_cache import StageCache, reuse
 from usd_io.subdiv_level import SubdivLevels
 from usd_io.traverse import Found, walk
 from usd_io.xforms import Transforms, invertible
@@ -35,9 +36,11 @@ class GeometryEmitter:
     """Adds gprims to a SceneBuilder, sharing mesh prototypes between copies."""
 
     def __init__(self, builder: SceneBuilder, materials: MaterialTable, transforms: Transforms,
-                 time: Usd.TimeCode, report: Report, levels: SubdivLevels | None = None):
+                 time: Usd.TimeCode, report: Report, levels: SubdivLevels | None = None,
+                 cache: StageCache | None = None):
         self._builder, self._materials, self._transforms = builder, materials, transforms
         self._time, self._report, self._levels = time, report, levels
+        self._cache = cache   # static meshes' triangles from earlier frames (usd_io.stage_cache)
         self._meshes: dict[tuple, geometry.TriMesh | None] = {}  # (source, uv primvar, colours) -> triangles
         self._prototypes: dict[tuple, int] = {}                # (source path, materials) -> prototype
 
@@ -97,9 +100,10 @@ class GeometryEmitter:
         if key not in self._meshes:
             if prim.GetTypeName() == "Mesh":
                 level = self._levels.for_copies(str(prim.GetPath()), worlds) if self._levels else 0
-                self._meshes[key] = geometry.mesh(prim, self._time, self._report, uv_name, level, colours)
+                self._meshes[key] = self._mesh(prim, uv_name, level, colours)
             else:
-                self._meshes[key] = geometry.plane(prim, self._time, self._report)
+                self._meshes[key] = reuse(self._cache, ("plane", str(prim.GetPath())), prim, self._report,
+                                          lambda report: geometry.plane(prim, self._time, report))
         tri = self._meshes[key]
         if tri is None:
             return None
@@ -113,6 +117,17 @@ class GeometryEmitter:
                 tri.points, tri.triangles, material, corner_normals=tri.corner_normals,
                 corner_uvs=tri.corner_uvs, name=source, corner_colours=self._clamped(tri.corner_colours, prim))
         return self._prototypes[key]
+
+    def _mesh(self, prim: Usd.Prim, uv_name: str, level, colours: bool) -> geometry.TriMesh | None:
+        """geometry.mesh, reused from an earlier frame (usd_io.stage_cache) when the mesh is static and its
+        level cannot follow the camera: a fixed level, or a mesh that is not a subdivision surface."""
+        def make(report):
+            return geometry.mesh(prim, self._time, report, uv_name, level, colours)
+        if callable(level):
+            if UsdGeom.Mesh(prim).GetSubdivisionSchemeAttr().Get(self._time) != UsdGeom.Tokens.none:
+                return make(self._report)   # the default level depends on where the camera is
+            level = None                   # never asked for
+        return reuse(self._cache, ("mesh", str(prim.GetPath()), uv_name, colours, level), prim, self._report, make)
 
     def _corner_colours_apply(self, prim: Usd.Prim, rows: np.ndarray) -> bool:
         """Whether the mesh takes its varying displayColor per corner: every face draws the display row."""
