@@ -15,8 +15,9 @@ The build: a node's N_BINS bins over its widest centroid axis each keep their pr
 centroid bounds and count, so the one binning pass gives the split of least SAH cost and both
 children's boxes (no bounds pass per node); the primitives' rows (lo, hi) are partitioned in place
 with their ids (sequential memory, not gathers through `order`). Above PARALLEL_MIN primitives the
-subtrees below the top levels are built on threads, each into its own node slots, then packed down
-(`compact`): node numbering does not depend on the thread count.
+root is split on the calling thread, the top levels below each of its two children on a thread each,
+and the subtrees below the top on threads, each into its own node slots, then packed down
+(`compact`): node numbering is the one-thread depth-first numbering, whatever the thread count.
 The slab test is conservative (tFar scaled by 1 + 2*gamma(3), Ize 2013) and
 skips a slab whose plane the ray lies in (origin on it, zero or -0.0 direction
 component), so rays on a slab plane never miss a box they touch.
@@ -304,8 +305,9 @@ def build(bmin: np.ndarray, bmax: np.ndarray, max_leaf: int = MAX_LEAF, threads:
 
 def build_rows(W: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = None) -> BVH:
     """A BVH over the primitives whose bounds are the rows (lo, hi) of W (N, 6) float64, which it
-    reorders in place (into `order`). Large inputs: the top levels on this thread, then the subtrees
-    below them on `threads` threads (default Numba's count); the tree is the same on any count."""
+    reorders in place (into `order`). Large inputs: the root split here, the top levels below each of
+    its children on a thread of their own (`_tops`), then the subtrees below them on `threads` threads
+    (default Numba's count); the tree is the same on any count."""
     n = len(W)
     cap = max(2 * n - 1, 1)
     node_min = np.empty((cap, 3))
@@ -319,27 +321,90 @@ def build_rows(W: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = No
         return BVH(node_min, node_max, node_a, node_n, ids)
     box = np.empty((1, BOX))
     range_box(W, 0, n, box, 0)
-    task_hi = n // TASK_SHARE if n >= PARALLEL_MIN else 0
+    nodes = (node_min, node_max, node_a, node_n)
+    if n < PARALLEL_MIN:
+        count = build_range(W, ids, 0, n, 0, box, max_leaf, 0, -1, *nodes, 0, 1, _NO_TASKS, _NO_BOX)[0]
+        return BVH(node_min[:count], node_max[:count], node_a[:count], node_n[:count], ids)
+    task_hi = n // TASK_SHARE
     task_lo = max(task_hi // 8, 1)
-    tasks = np.zeros((n // task_lo + 1 if task_hi else 0, 4), dtype=np.int64)
-    task_box = np.zeros((len(tasks), BOX))
-    top, n_tasks = build_range(W, ids, 0, n, 0, box, max_leaf, task_lo, task_hi,
-                               node_min, node_max, node_a, node_n, 0, 1, tasks, task_box)
+    top, tasks, task_box = _tops(W, ids, box, max_leaf, task_lo, task_hi, nodes, threads)
     count = top
-    if n_tasks:
-        tasks, task_box = tasks[:n_tasks], task_box[:n_tasks]
+    if len(tasks):
         sizes = tasks[:, 2] - tasks[:, 1]
         starts = top + np.concatenate([[0], np.cumsum(2 * sizes - 2)[:-1]])
         ends = starts.copy()
 
         def run(k):
             node, s, e, level = (int(x) for x in tasks[k])
-            ends[k] = build_range(W, ids, s, e, level, task_box[k:k + 1], max_leaf, 0, -1,
-                                  node_min, node_max, node_a, node_n, node, int(starts[k]), tasks[:0], task_box[:0])[0]
+            ends[k] = build_range(W, ids, s, e, level, task_box[k:k + 1], max_leaf, 0, -1, *nodes, node,
+                                  int(starts[k]), _NO_TASKS, _NO_BOX)[0]
 
         run_tasks(run, np.argsort(-sizes, kind="stable"), threads)
-        count = compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends)
+        count = compact(*nodes, top, tasks, starts, ends)
     return BVH(node_min[:count], node_max[:count], node_a[:count], node_n[:count], ids)
+
+
+_NO_TASKS = np.zeros((0, 4), dtype=np.int64)
+_NO_BOX = np.zeros((0, BOX))
+
+
+def _task_arrays(n: int, task_lo: int) -> tuple[np.ndarray, np.ndarray]:
+    """Room for the tasks of a range of n primitives (each task has at least task_lo of them)."""
+    return np.zeros((n // task_lo + 1, 4), dtype=np.int64), np.zeros((n // task_lo + 1, BOX))
+
+
+def _tops(W, ids, box, max_leaf, task_lo, task_hi, nodes, threads):
+    """The top of a parallel build, numbered as one depth-first walk of it numbers it: the root split
+    here (nodes 0, 1, 2), then the top below each child (the nodes above the subtrees of task_lo to
+    task_hi primitives) on threads, the left child's from node 3 in place, the right child's in
+    scratch arrays moved in after it. Returns (top node count, tasks (K, 4) node, s, e, level, in
+    walk order, their box rows (K, BOX))."""
+    n = len(W)
+    kids, kid_box = _task_arrays(2, 1)
+    count, n_kids = build_range(W, ids, 0, n, 0, box, max_leaf, 1, n - 1, *nodes, 0, 1, kids, kid_box)
+    if n_kids == 0:
+        return count, _NO_TASKS, _NO_BOX
+    # a child of the root: its own top arrays (the left one's are the tree's), root slot, first free slot
+    parts = []
+    for k in range(n_kids):
+        node, s, e, _ = (int(x) for x in kids[k])
+        m = e - s
+        own = nodes if k == 0 else (np.empty((2 * m, 3)), np.empty((2 * m, 3)), np.zeros(2 * m, dtype=np.int32),
+                                     np.zeros(2 * m, dtype=np.int32))
+        parts.append((own, node if k == 0 else 0, count if k == 0 else 1, *_task_arrays(m, task_lo)))
+    ends, found = [0] * n_kids, [0] * n_kids
+
+    def run(k):
+        node, s, e, level = (int(x) for x in kids[k])
+        own, root, base, tasks, task_box = parts[k]
+        ends[k], found[k] = build_range(W, ids, s, e, level, kid_box[k:k + 1], max_leaf, task_lo, task_hi, *own,
+                                        root, base, tasks, task_box)
+
+    run_tasks(run, range(n_kids), threads)
+    all_tasks, all_boxes = [], []
+    for k in range(n_kids):
+        own, root, base, tasks, task_box = parts[k]
+        tasks, task_box = tasks[:found[k]], task_box[:found[k]]
+        if k > 0:
+            count = _move_top(nodes, own, int(kids[k, 0]), ends[k], count, tasks)
+        else:
+            count = ends[k]
+        all_tasks.append(tasks), all_boxes.append(task_box)
+    return count, np.concatenate(all_tasks), np.concatenate(all_boxes)
+
+
+def _move_top(nodes, own, root, end, dst, tasks) -> int:
+    """Move a child's top, built in its own arrays `own` (its root at slot 0, the rest from slot 1 to
+    `end`), into the tree's `nodes`: slot 0 to `root`, slot i to dst + i - 1; its internal links and
+    its tasks' nodes (`tasks[:, 0]`, in place) renumbered the same way. Returns the next free slot."""
+    slots = np.concatenate([[root], dst + np.arange(end - 1)])
+    for a, b in zip(nodes, own):
+        a[slots] = b[:end]
+    node_a, node_n = nodes[2], nodes[3]
+    inner = slots[node_n[slots] == 0]
+    node_a[inner] = slots[node_a[inner]]
+    tasks[:, 0] = slots[tasks[:, 0]]
+    return dst + end - 1
 
 
 @njit(inline="always", **JIT)

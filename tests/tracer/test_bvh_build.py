@@ -83,12 +83,12 @@ def test_the_parallel_build_is_the_serial_tree_on_any_thread_count(monkeypatch):
     run_tasks = bvh.run_tasks
     monkeypatch.setattr(bvh, "run_tasks", lambda run, order, n: (calls.append(len(order)), run_tasks(run, order, n)))
     one, two = bvh.build(bmin, bmax, threads=1), bvh.build(bmin, bmax, threads=2)
-    assert len(calls) == 2 and calls[0] > 4                            # subtrees were handed out
+    assert calls[::2] == [2, 2] and calls[1] > 4            # the root's children's tops, then the subtrees
     for a, b in zip(one, two):
         assert np.array_equal(a, b)
     monkeypatch.setattr(bvh, "PARALLEL_MIN", len(v) + 1)
     serial = bvh.build(bmin, bmax)
-    assert len(calls) == 2 and leaves(serial) == leaves(two) and len(serial.node_a) == len(two.node_a)
+    assert len(calls) == 4 and leaves(serial) == leaves(two) and len(serial.node_a) == len(two.node_a)
     assert_exact_bounds(two, bmin, bmax)
     first, end = subtree_ranges(two)
     assert np.all(first[two.node_n == 0] < end[two.node_n == 0])
