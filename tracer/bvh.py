@@ -400,9 +400,9 @@ def _move_top(nodes, own, root, end, dst, tasks) -> int:
     slots = np.concatenate([[root], dst + np.arange(end - 1)])
     for a, b in zip(nodes, own):
         a[slots] = b[:end]
-    node_a, node_n = nodes[2], nodes[3]
-    inner = slots[node_n[slots] == 0]
-    node_a[inner] = slots[node_a[inner]]
+    inner = own[3][:end] == 0
+    inner[tasks[:, 0]] = False                 # a task's node has no children yet
+    nodes[2][slots[inner]] = slots[own[2][:end][inner]]
     tasks[:, 0] = slots[tasks[:, 0]]
     return dst + end - 1
 

@@ -94,6 +94,64 @@ def test_the_parallel_build_is_the_serial_tree_on_any_thread_count(monkeypatch):
     assert np.all(first[two.node_n == 0] < end[two.node_n == 0])
 
 
+def test_the_tops_are_numbered_as_one_walk_of_the_top():
+    """The root split, then the tops below its two children on threads, give the nodes, links, tasks
+    and rows that one depth-first walk of the whole top gives (the one-thread numbering)."""
+    v = np.concatenate([field_triangles(120), soup(40_000, 2)])
+    W = np.concatenate([v.min(axis=1), v.max(axis=1)], axis=1)
+    n = len(W)
+    task_hi = n // bvh.TASK_SHARE
+    task_lo = task_hi // 8
+    box = np.empty((1, bvh.BOX))
+    bvh.range_box(W, 0, n, box, 0)
+    out = []
+    for parallel in (False, True):
+        rows, ids = W.copy(), np.arange(n, dtype=np.int32)
+        nodes = (np.zeros((2 * n, 3)), np.zeros((2 * n, 3)), np.zeros(2 * n, dtype=np.int32), np.zeros(2 * n, dtype=np.int32))
+        if parallel:
+            top, tasks, task_box = bvh._tops(rows, ids, box, bvh.MAX_LEAF, task_lo, task_hi, nodes, 2)
+        else:
+            tasks, task_box = bvh._task_arrays(n, task_lo)
+            top, k = bvh.build_range(rows, ids, 0, n, 0, box, bvh.MAX_LEAF, task_lo, task_hi, *nodes, 0, 1, tasks, task_box)
+            tasks, task_box = tasks[:k], task_box[:k]
+        out.append([top, tasks, task_box, rows, ids, *(a[:top] for a in nodes)])
+    assert out[0][0] > 7 and len(out[0][1]) > 4                        # a top of several levels
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+
+
+def lone_outlier(n):
+    """n - 1 small triangles near the origin and one far away: the root splits off a one-triangle leaf."""
+    v = soup(n, 5)
+    v[0] += 1e6
+    return v
+
+
+def same_centroids(n):
+    """n boxes of one centroid: the root is a leaf."""
+    return np.broadcast_to(np.array([[-1.0, 0, 0], [1.0, 0, 0], [0, 0, 0]]), (n, 3, 3)) * np.arange(1, n + 1)[:, None, None]
+
+
+@pytest.mark.parametrize("make", [lone_outlier, same_centroids])
+def test_a_parallel_build_whose_root_has_one_child_or_none_to_split(monkeypatch, make):
+    """The tops below the root's children: one child a leaf, or the root itself a leaf (every centroid
+    the same): the same arrays on 1 and 2 threads, the leaves and node count of the serial build."""
+    v = make(bvh.PARALLEL_MIN)
+    bmin, bmax = v.min(axis=1), v.max(axis=1)
+    one, two = bvh.build(bmin, bmax, threads=1), bvh.build(bmin, bmax, threads=2)
+    for a, b in zip(one, two):
+        assert np.array_equal(a, b)
+    monkeypatch.setattr(bvh, "PARALLEL_MIN", len(v) + 1)
+    serial = bvh.build(bmin, bmax)
+    assert leaves(serial) == leaves(two) and len(serial.node_a) == len(two.node_a)
+    assert_exact_bounds(two, bmin, bmax)
+    if make is same_centroids:
+        assert len(two.node_a) == 1 and two.node_n[0] == len(v)
+    else:
+        kids = two.node_a[0], two.node_a[0] + 1
+        assert sorted(two.node_n[k] for k in kids)[0] == 0 and max(two.node_n[k] for k in kids) == 1
+
+
 # -- the packing pass ---------------------------------------------------------------------------
 
 def awkward_triangles(seed):
