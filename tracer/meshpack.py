@@ -1,6 +1,7 @@
 """The packing pass over a mesh prototype's triangles, compiled and on threads: the boxes the BVH
-builder reads, and the kernel's triangle rows in the builder's order, without full-size numpy
-temporaries (numpy's took three times the build's time on a 2 M-triangle mesh).
+builder reads, and the kernel's triangle rows (corners, corner normals, materials) in the builder's
+order, without full-size numpy temporaries or serial numpy passes (numpy's took three times the
+build's time on a 2 M-triangle mesh).
 
 `kept_boxes` drops what `tracer.pack` drops: zero-area triangles (`tracer.meshfacts.zero_area`'s rule,
 evaluated in the same order, so usd_io, the exporter and the tracer agree triangle by triangle) and
@@ -64,16 +65,28 @@ def kept_boxes(points, triangles, material, dropped, threads=None):
 
 
 @njit(**JIT)
-def triangle_rows(points, triangles, src, s, e, tri_v, off):
-    """tri_v[off + k] := the three corners of triangle src[k], for k in [s, e) (tri_v (T, 3, 3))."""
+def triangle_rows(points, triangles, material, normals, kept, order, s, e, src, tri_v, tri_n, tri_m, off):
+    """For k in [s, e): src[k] := kept[order[k]] (the prototype's triangle in BVH slot k), and row
+    off + k of tri_v (T, 3, 3), tri_m (T,) and, if the prototype has corner normals (normals (K, 3, 3),
+    else (0, 3, 3)), tri_n (T, 3, 3) := its three corners, material and corner normals."""
+    smooth = len(normals) > 0
     for k in range(s, e):
-        t = src[k]
+        t = kept[order[k]]
+        src[k] = t
         for c in range(3):
             p = triangles[t, c]
             for a in range(3):
                 tri_v[off + k, c, a] = points[p, a]
+                if smooth:
+                    tri_n[off + k, c, a] = normals[t, c, a]
+        tri_m[off + k] = material[t]
 
 
-def gather_rows(points, triangles, src, tri_v, off, threads=None) -> None:
-    """tri_v[off:off + len(src)] := the corners of triangles src, on threads."""
-    run_pieces(lambda s, e: triangle_rows(points, triangles, src, s, e, tri_v, off), len(src), threads)
+def gather_rows(proto, kept, order, tri_v, tri_n, tri_m, off, threads=None) -> np.ndarray:
+    """Rows off.. of tri_v, tri_m and (a smooth prototype) tri_n := the corners, materials and corner
+    normals of prototype `proto`'s kept triangles in BVH order (kept[order]), on threads; returns
+    kept[order], the prototype's triangle of each row."""
+    src = np.empty(len(order), dtype=np.int64)
+    run_pieces(lambda s, e: triangle_rows(proto.points, proto.triangles, proto.material, proto.corner_normals, kept,
+                                          order, s, e, src, tri_v, tri_n, tri_m, off), len(order), threads)
+    return src

@@ -109,7 +109,7 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
 
     # prototypes: a BLAS each, triangles reordered into leaf order (every tree built, and its boxes
     # freed, before the triangle rows are made: the rows then reuse the boxes' memory)
-    trees, srcs = [], []
+    trees, kepts = [], []
     for proto in meshes.prototypes:
         dropped = (gone & ~(mapped & (len(proto.corner_uvs) > 0))).astype(np.uint8)
         rows, kept, zero = kept_boxes(proto.points, proto.triangles, proto.material, dropped)
@@ -119,26 +119,23 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
         tree = bvh.build_rows(rows) if len(kept) else None
         del rows
         trees.append(tree)
-        srcs.append(kept[tree.order] if len(kept) else np.zeros(0, dtype=np.int64))
-    n_tri = sum(len(src) for src in srcs)
+        kepts.append(kept)
+    n_tri = sum(len(kept) for kept in kepts)
     tri_v, tri_n = np.empty((n_tri, 3, 3)), np.zeros((n_tri, 3, 3))
     tri_s, tri_m = np.empty(n_tri, dtype=np.uint8), np.empty(n_tri, dtype=np.int32)
     proto_tri_off, proto_node_off = [], []
     bl_min, bl_max, bl_a, bl_n = [], [], [], []
     proto_bounds = []
     t_off = n_off = 0
-    for proto, tree, src in zip(meshes.prototypes, trees, srcs):
+    for proto, tree, kept in zip(meshes.prototypes, trees, kepts):
         proto_tri_off.append(t_off), proto_node_off.append(n_off)
-        sources.append(src)
         if tree is None:
+            sources.append(np.zeros(0, dtype=np.int64))
             proto_bounds.append(None)
             continue
-        end = t_off + len(src)
-        gather_rows(proto.points, proto.triangles, src, tri_v, t_off)
-        if proto.smooth:
-            np.take(proto.corner_normals, src, axis=0, out=tri_n[t_off:end], mode="clip")   # clip: no buffer
+        end = t_off + len(kept)
+        sources.append(gather_rows(proto, kept, tree.order, tri_v, tri_n, tri_m, t_off))
         tri_s[t_off:end] = 1 if proto.smooth else 0
-        np.take(proto.material, src, out=tri_m[t_off:end], mode="clip")
         bl_min.append(tree.node_min), bl_max.append(tree.node_max)
         bl_a.append(tree.node_a), bl_n.append(tree.node_n)
         proto_bounds.append((tree.node_min[0], tree.node_max[0]))      # the root: every kept triangle's corners
