@@ -280,7 +280,7 @@ def compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends):
     dst = top
     for k in range(len(starts)):
         shift = starts[k] - dst
-        for i in range(starts[k], ends[k]):
+        for i in range(starts[k], ends[k] if shift else starts[k]):     # (one in place, the first, stays)
             d = i - shift
             for a in range(3):
                 node_min[d, a] = node_min[i, a]
