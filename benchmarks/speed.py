@@ -13,7 +13,8 @@ Sections (each prints a markdown table; medians over --repeats, POV-Ray run in t
              against Embree 4 (`embreex`, the optional `bench` extra) on the same rays; the BVH
              build rate (pack: BVH build plus the kernel's records) and the trace-time growth per
              10x triangles
-  threads    two threads against one on the demo and on the 2 M-triangle field (whole renders)
+  threads    two threads against one on the demo and on the 2 M-triangle field (the frame's trace, in
+             wall and in thread CPU seconds, and how long the threads wait at its start and end)
   compile    a cold Numba cache compiling every kernel the suite needs (one fresh process), and the
              wall time of a warm `whitted render` of a 64x48 frame
 Ratios are what to read on a shared machine: both renderers meet the same load in one run.
@@ -220,19 +221,60 @@ def section_triangles(a, out: dict) -> None:
     out["triangles"] = rows
 
 
+def frame_runs(scene, repeats: int, threads: int) -> list[tuple[float, list]]:
+    """(trace seconds, `tracer.render.run_kernel`'s timeline) of `repeats` frames (after one warm-up) on
+    `threads` threads, the scene packed and its kernel loaded once (`render`'s trace time, without
+    packing the scene again for every frame)."""
+    from tracer.adaptive import kernel_aa
+    from tracer.effects import analyse, kernel_args
+    from tracer.pack import camera_media, pack
+    from tracer.records import kernel_records
+    from tracer.render import compile_kernel, run_kernel
+    s, effects, sources = scene.settings, analyse(scene), []
+    P = pack(scene, [], sources)
+    media, fx, R, aa = camera_media(P, scene), kernel_args(scene, P, effects, sources, []), kernel_records(P), kernel_aa(s)
+    compile_kernel(scene, P, effects, fx, R, aa)
+    runs = []
+    for _ in range(repeats + 1):
+        image, timeline = np.zeros((s.height, s.width, 3)), []
+        split = np.zeros((s.height, s.width) if aa is not None else (1, 1), dtype=np.int32)
+        t0 = time.perf_counter()
+        run_kernel(R, media, fx, s.width, s.height, s.samples_per_axis, effects.depth, (0, s.height), image,
+                   threads=threads, aa=aa, split=split, timeline=timeline)
+        runs.append((time.perf_counter() - t0, timeline))
+    return runs[1:]
+
+
+def waits(wall: float, timeline: list, threads: int) -> tuple[float, float, float]:
+    """(busiest thread's CPU seconds, latest first batch start, longest wait after a thread's last
+    batch) of one frame's timeline."""
+    cpu = max(sum(b.cpu for b in timeline if b.worker == w) for w in range(threads))
+    start = max(min(b.start for b in timeline if b.worker == w) for w in range(threads))
+    idle = max(wall - max(b.end for b in timeline if b.worker == w) for w in range(threads))
+    return cpu, start, idle
+
+
 def section_threads(a, out: dict) -> None:
     from usd_io import load_scene
-    print("\n## Thread scaling (whole renders, trace time 1 thread / 2 threads)\n")
-    print("| scene | 1 thread s | 2 threads s | speed-up |")
-    print("|---|---|---|---|")
+    print("\n## Thread scaling (trace time 1 thread / 2 threads; CPU: one thread's CPU seconds / the busiest "
+          "of two's, which other processes on the machine do not shorten)\n")
+    print("| scene | 1 thread s | 2 threads s | speed-up | CPU 1 thread s | busiest of 2, CPU s | CPU speed-up "
+          "| 2 threads: last start ms | longest end wait ms |")
+    print("|---|---|---|---|---|---|---|---|---|")
     demo = load_scene(ROOT / "scenes" / "whitted.usda", width=640, height=480, spp=4).scene
     field = field_scene(a.field_sizes[-1])[0]
     rows = []
     for name, scene in (("demo 640x480 4 spp", demo), (f"field {2 * a.field_sizes[-1] ** 2:,} triangles", field)):
-        t1, _ = median_trace(scene, a.repeats, 1)
-        t2, _ = median_trace(scene, a.repeats, 2)
-        rows.append(dict(scene=name, one=t1, two=t2, speedup=t1 / t2))
-        print(f"| {name} | {t1:.3f} | {t2:.3f} | {t1 / t2:.2f} |", flush=True)
+        fig = {}
+        for threads in (1, 2):
+            runs = frame_runs(scene, a.repeats, threads)
+            fig[threads] = [statistics.median(x) for x in zip(*(waits(w, tl, threads) for w, tl in runs))]
+            fig[threads].insert(0, statistics.median(w for w, _ in runs))
+        (t1, c1, *_), (t2, c2, start, idle) = fig[1], fig[2]
+        rows.append(dict(scene=name, one=t1, two=t2, speedup=t1 / t2, cpu_one=c1, cpu_two=c2, cpu_speedup=c1 / c2,
+                         last_start=start, end_wait=idle))
+        print(f"| {name} | {t1:.3f} | {t2:.3f} | {t1 / t2:.2f} | {c1:.3f} | {c2:.3f} | {c1 / c2:.2f} | "
+              f"{1e3 * start:.1f} | {1e3 * idle:.1f} |", flush=True)
     out["threads"] = rows
 
 

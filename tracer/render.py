@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numba
@@ -75,7 +76,7 @@ def compile_kernel(scene: Scene, packed=None, effects: Effects | None = None, fx
 
 def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, rows: tuple[int, int],
                image: np.ndarray, cancelled=None, progress=None, threads: int | None = None, aa=None,
-               split: np.ndarray | None = None) -> np.ndarray:
+               split: np.ndarray | None = None, timeline: list | None = None) -> np.ndarray:
     """Render rows [r0, r1) of `image`; returns the per-tile counters (tiles, N_COUNTERS).
 
     aa: None (n_sub x n_sub stratified samples a pixel) or `tracer.adaptive.AdaptiveAA`, which
@@ -91,7 +92,8 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
     the render stops within about a pixel's time, whatever its size (`Cancelled`, or the interrupt
     re-raised; the image is then incomplete). progress: None, or a callable given (tiles done, tiles
     in all) after each batch. Tiles are independent, so the image does not depend on the thread
-    count or the batches."""
+    count or the batches. timeline: None, or a list given one `Batch` per batch rendered, to see
+    where the threads wait (benchmarks/speed.py's threads section)."""
     r0, r1 = rows
     if split is None:
         split = np.zeros((1, 1) if aa is None else image.shape[:2], dtype=np.int32)
@@ -116,15 +118,20 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
             state["next"] = min(t0 + batch, n_tiles)
             return t0, state["next"]
 
-    def work():
+    began = time.perf_counter()
+
+    def work(worker):
         _name_os_thread(b"whitted-tiles")
         try:
             while (span := take()) is not None:
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.thread_time()
                 kernel.render_tiles(*R, media, *fx, aa, width, height, n_sub, depth, r0, r1, span[0], span[1], image,
                                     split, counters, stop)
+                end = time.perf_counter()
+                if timeline is not None:
+                    timeline.append(Batch(worker, start - began, end - began, *span, time.thread_time() - cpu))
                 with lock:
-                    state["busy"] += time.perf_counter() - start
+                    state["busy"] += end - start
                     state["done"] += span[1] - span[0]
                     done = state["done"]
                 if progress is not None and not stop[0]:
@@ -134,7 +141,7 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
                 state["error"] = exc
             stop[0] = 1
 
-    workers = [threading.Thread(target=work, daemon=True, name=f"whitted-tiles-{k}") for k in range(threads)]
+    workers = [threading.Thread(target=work, args=(k,), daemon=True, name=f"whitted-tiles-{k}") for k in range(threads)]
     for t in workers:
         t.start()
     try:
@@ -164,6 +171,11 @@ def _name_os_thread(name: bytes) -> None:
         ctypes.CDLL(None).prctl(15, ctypes.c_char_p(name[:15]), 0, 0, 0)
     except (OSError, AttributeError):
         pass
+
+
+#: One batch of `run_kernel`'s timeline: the worker (0..threads-1), its start and end (seconds since
+#: the workers were started), tiles [first, end), and the thread CPU seconds it took.
+Batch = namedtuple("Batch", "worker start end first last cpu")
 
 
 #: How often the calling thread of `run_kernel` asks whether to stop.
