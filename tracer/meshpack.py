@@ -69,17 +69,22 @@ def triangle_rows(points, triangles, material, normals, kept, order, s, e, src, 
     """For k in [s, e): src[k] := kept[order[k]] (the prototype's triangle in BVH slot k), and row
     off + k of tri_v (T, 3, 3), tri_m (T,) and, if the prototype has corner normals (normals (K, 3, 3),
     else (0, 3, 3)), tri_n (T, 3, 3) := its three corners, material and corner normals."""
-    smooth = len(normals) > 0
+    for k in range(s, e):            # one gather a loop: a chain of dependent loads in one loop was half as fast
+        src[k] = kept[order[k]]
     for k in range(s, e):
-        t = kept[order[k]]
-        src[k] = t
+        t = src[k]
         for c in range(3):
             p = triangles[t, c]
             for a in range(3):
                 tri_v[off + k, c, a] = points[p, a]
-                if smooth:
+    for k in range(s, e):
+        tri_m[off + k] = material[src[k]]
+    if len(normals):
+        for k in range(s, e):
+            t = src[k]
+            for c in range(3):
+                for a in range(3):
                     tri_n[off + k, c, a] = normals[t, c, a]
-        tri_m[off + k] = material[t]
 
 
 def gather_rows(proto, kept, order, tri_v, tri_n, tri_m, off, threads=None) -> np.ndarray:
