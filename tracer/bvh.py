@@ -356,55 +356,47 @@ def _task_arrays(n: int, task_lo: int) -> tuple[np.ndarray, np.ndarray]:
 def _tops(W, ids, box, max_leaf, task_lo, task_hi, nodes, threads):
     """The top of a parallel build, numbered as one depth-first walk of it numbers it: the root split
     here (nodes 0, 1, 2), then the top below each child (the nodes above the subtrees of task_lo to
-    task_hi primitives) on threads, the left child's from node 3 in place, the right child's in
-    scratch arrays moved in after it. Returns (top node count, tasks (K, 4) node, s, e, level, in
-    walk order, their box rows (K, BOX))."""
+    task_hi primitives) on threads, the left child's from node 3, the right child's from the first
+    node the left one cannot reach (3 + 2 m - 2 for m primitives), moved down after it. Returns (top
+    node count, tasks (K, 4) node, s, e, level, in walk order, their box rows (K, BOX))."""
     n = len(W)
     kids, kid_box = _task_arrays(2, 1)
     count, n_kids = build_range(W, ids, 0, n, 0, box, max_leaf, 1, n - 1, *nodes, 0, 1, kids, kid_box)
     if n_kids == 0:
         return count, _NO_TASKS, _NO_BOX
-    # a child of the root: its own top arrays (the left one's are the tree's), root slot, first free slot
-    parts = []
-    for k in range(n_kids):
-        node, s, e, _ = (int(x) for x in kids[k])
-        m = e - s
-        own = nodes if k == 0 else (np.empty((2 * m, 3)), np.empty((2 * m, 3)), np.zeros(2 * m, dtype=np.int32),
-                                     np.zeros(2 * m, dtype=np.int32))
-        parts.append((own, node if k == 0 else 0, count if k == 0 else 1, *_task_arrays(m, task_lo)))
+    m = kids[:, 2] - kids[:, 1]
+    bases = [count, count + 2 * int(m[0]) - 2]
+    parts = [_task_arrays(int(m[k]), task_lo) for k in range(n_kids)]
     ends, found = [0] * n_kids, [0] * n_kids
 
     def run(k):
         node, s, e, level = (int(x) for x in kids[k])
-        own, root, base, tasks, task_box = parts[k]
-        ends[k], found[k] = build_range(W, ids, s, e, level, kid_box[k:k + 1], max_leaf, task_lo, task_hi, *own,
-                                        root, base, tasks, task_box)
+        ends[k], found[k] = build_range(W, ids, s, e, level, kid_box[k:k + 1], max_leaf, task_lo, task_hi, *nodes,
+                                        node, bases[k], *parts[k])
 
     run_tasks(run, range(n_kids), threads)
-    all_tasks, all_boxes = [], []
-    for k in range(n_kids):
-        own, root, base, tasks, task_box = parts[k]
-        tasks, task_box = tasks[:found[k]], task_box[:found[k]]
-        if k > 0:
-            count = _move_top(nodes, own, int(kids[k, 0]), ends[k], count, tasks)
-        else:
-            count = ends[k]
-        all_tasks.append(tasks), all_boxes.append(task_box)
-    return count, np.concatenate(all_tasks), np.concatenate(all_boxes)
+    tasks = [parts[k][0][:found[k]] for k in range(n_kids)]
+    count = ends[0]
+    if n_kids == 2:
+        count = _move_top(nodes, int(kids[1, 0]), bases[1], ends[1], count, tasks[1])
+    return count, np.concatenate(tasks), np.concatenate([parts[k][1][:found[k]] for k in range(n_kids)])
 
 
-def _move_top(nodes, own, root, end, dst, tasks) -> int:
-    """Move a child's top, built in its own arrays `own` (its root at slot 0, the rest from slot 1 to
-    `end`), into the tree's `nodes`: slot 0 to `root`, slot i to dst + i - 1; its internal links and
-    its tasks' nodes (`tasks[:, 0]`, in place) renumbered the same way. Returns the next free slot."""
-    slots = np.concatenate([[root], dst + np.arange(end - 1)])
-    for a, b in zip(nodes, own):
-        a[slots] = b[:end]
-    inner = own[3][:end] == 0
-    inner[tasks[:, 0]] = False                 # a task's node has no children yet
-    nodes[2][slots[inner]] = slots[own[2][:end][inner]]
-    tasks[:, 0] = slots[tasks[:, 0]]
-    return dst + end - 1
+def _move_top(nodes, root, first, end, dst, tasks) -> int:
+    """Move a child's top (its root at `root`, its other nodes at [first, end)) down to [dst, ...): its
+    internal links and its tasks' nodes (`tasks[:, 0]`, in place) renumbered. Returns the next free node."""
+    shift = first - dst
+    for a in nodes:
+        a[dst:dst + end - first] = a[first:end].copy()
+    node_a, node_n = nodes[2], nodes[3]
+    mine = np.concatenate([[root], np.arange(dst, dst + end - first)])
+    inner = mine[node_n[mine] == 0]
+    inner = inner[~np.isin(inner, tasks[:, 0] - np.where(tasks[:, 0] >= first, shift, 0))]   # (no children yet)
+    node_a[inner] -= shift
+    tasks[tasks[:, 0] >= first, 0] -= shift
+    return dst + end - first
+
+
 
 
 @njit(inline="always", **JIT)
