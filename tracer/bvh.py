@@ -15,8 +15,9 @@ The build: a node's N_BINS bins over its widest centroid axis each keep their pr
 centroid bounds and count, so the one binning pass gives the split of least SAH cost and both
 children's boxes (no bounds pass per node); the primitives' rows (lo, hi) are partitioned in place
 with their ids (sequential memory, not gathers through `order`). Above PARALLEL_MIN primitives the
-subtrees below the top levels are built on threads, each into its own node slots, then packed down
-(`compact`): node numbering does not depend on the thread count.
+root is split on the calling thread, the top levels below each of its two children on a thread each,
+and the subtrees below the top on threads, each into its own node slots, then packed down
+(`compact`): node numbering is the one-thread depth-first numbering, whatever the thread count.
 The slab test is conservative (tFar scaled by 1 + 2*gamma(3), Ize 2013) and
 skips a slab whose plane the ray lies in (origin on it, zero or -0.0 direction
 component), so rays on a slab plane never miss a box they touch.
@@ -279,7 +280,7 @@ def compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends):
     dst = top
     for k in range(len(starts)):
         shift = starts[k] - dst
-        for i in range(starts[k], ends[k]):
+        for i in range(starts[k], ends[k] if shift else starts[k]):     # (one in place, the first, stays)
             d = i - shift
             for a in range(3):
                 node_min[d, a] = node_min[i, a]
@@ -304,8 +305,9 @@ def build(bmin: np.ndarray, bmax: np.ndarray, max_leaf: int = MAX_LEAF, threads:
 
 def build_rows(W: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = None) -> BVH:
     """A BVH over the primitives whose bounds are the rows (lo, hi) of W (N, 6) float64, which it
-    reorders in place (into `order`). Large inputs: the top levels on this thread, then the subtrees
-    below them on `threads` threads (default Numba's count); the tree is the same on any count."""
+    reorders in place (into `order`). Large inputs: the root split here, the top levels below each of
+    its children on a thread of their own (`_tops`), then the subtrees below them on `threads` threads
+    (default Numba's count); the tree is the same on any count."""
     n = len(W)
     cap = max(2 * n - 1, 1)
     node_min = np.empty((cap, 3))
@@ -319,27 +321,82 @@ def build_rows(W: np.ndarray, max_leaf: int = MAX_LEAF, threads: int | None = No
         return BVH(node_min, node_max, node_a, node_n, ids)
     box = np.empty((1, BOX))
     range_box(W, 0, n, box, 0)
-    task_hi = n // TASK_SHARE if n >= PARALLEL_MIN else 0
+    nodes = (node_min, node_max, node_a, node_n)
+    if n < PARALLEL_MIN:
+        count = build_range(W, ids, 0, n, 0, box, max_leaf, 0, -1, *nodes, 0, 1, _NO_TASKS, _NO_BOX)[0]
+        return BVH(node_min[:count], node_max[:count], node_a[:count], node_n[:count], ids)
+    task_hi = n // TASK_SHARE
     task_lo = max(task_hi // 8, 1)
-    tasks = np.zeros((n // task_lo + 1 if task_hi else 0, 4), dtype=np.int64)
-    task_box = np.zeros((len(tasks), BOX))
-    top, n_tasks = build_range(W, ids, 0, n, 0, box, max_leaf, task_lo, task_hi,
-                               node_min, node_max, node_a, node_n, 0, 1, tasks, task_box)
+    top, tasks, task_box = _tops(W, ids, box, max_leaf, task_lo, task_hi, nodes, threads)
     count = top
-    if n_tasks:
-        tasks, task_box = tasks[:n_tasks], task_box[:n_tasks]
+    if len(tasks):
         sizes = tasks[:, 2] - tasks[:, 1]
         starts = top + np.concatenate([[0], np.cumsum(2 * sizes - 2)[:-1]])
         ends = starts.copy()
 
         def run(k):
             node, s, e, level = (int(x) for x in tasks[k])
-            ends[k] = build_range(W, ids, s, e, level, task_box[k:k + 1], max_leaf, 0, -1,
-                                  node_min, node_max, node_a, node_n, node, int(starts[k]), tasks[:0], task_box[:0])[0]
+            ends[k] = build_range(W, ids, s, e, level, task_box[k:k + 1], max_leaf, 0, -1, *nodes, node,
+                                  int(starts[k]), _NO_TASKS, _NO_BOX)[0]
 
         run_tasks(run, np.argsort(-sizes, kind="stable"), threads)
-        count = compact(node_min, node_max, node_a, node_n, top, tasks, starts, ends)
+        count = compact(*nodes, top, tasks, starts, ends)
     return BVH(node_min[:count], node_max[:count], node_a[:count], node_n[:count], ids)
+
+
+_NO_TASKS = np.zeros((0, 4), dtype=np.int64)
+_NO_BOX = np.zeros((0, BOX))
+
+
+def _task_arrays(n: int, task_lo: int) -> tuple[np.ndarray, np.ndarray]:
+    """Room for the tasks of a range of n primitives (each task has at least task_lo of them)."""
+    return np.zeros((n // task_lo + 1, 4), dtype=np.int64), np.zeros((n // task_lo + 1, BOX))
+
+
+def _tops(W, ids, box, max_leaf, task_lo, task_hi, nodes, threads):
+    """The top of a parallel build, numbered as one depth-first walk of it numbers it: the root split
+    here (nodes 0, 1, 2), then the top below each child (the nodes above the subtrees of task_lo to
+    task_hi primitives) on threads, the left child's from node 3, the right child's from the first
+    node the left one cannot reach (3 + 2 m - 2 for m primitives), moved down after it. Returns (top
+    node count, tasks (K, 4) node, s, e, level, in walk order, their box rows (K, BOX))."""
+    n = len(W)
+    kids, kid_box = _task_arrays(2, 1)
+    count, n_kids = build_range(W, ids, 0, n, 0, box, max_leaf, 1, n - 1, *nodes, 0, 1, kids, kid_box)
+    if n_kids == 0:
+        return count, _NO_TASKS, _NO_BOX
+    m = kids[:, 2] - kids[:, 1]
+    bases = [count, count + 2 * int(m[0]) - 2]
+    parts = [_task_arrays(int(m[k]), task_lo) for k in range(n_kids)]
+    ends, found = [0] * n_kids, [0] * n_kids
+
+    def run(k):
+        node, s, e, level = (int(x) for x in kids[k])
+        ends[k], found[k] = build_range(W, ids, s, e, level, kid_box[k:k + 1], max_leaf, task_lo, task_hi, *nodes,
+                                        node, bases[k], *parts[k])
+
+    run_tasks(run, range(n_kids), threads)
+    tasks = [parts[k][0][:found[k]] for k in range(n_kids)]
+    count = ends[0]
+    if n_kids == 2:
+        count = _move_top(nodes, int(kids[1, 0]), bases[1], ends[1], count, tasks[1])
+    return count, np.concatenate(tasks), np.concatenate([parts[k][1][:found[k]] for k in range(n_kids)])
+
+
+def _move_top(nodes, root, first, end, dst, tasks) -> int:
+    """Move a child's top (its root at `root`, its other nodes at [first, end)) down to [dst, ...): its
+    internal links and its tasks' nodes (`tasks[:, 0]`, in place) renumbered. Returns the next free node."""
+    shift = first - dst
+    for a in nodes:
+        a[dst:dst + end - first] = a[first:end].copy()
+    node_a, node_n = nodes[2], nodes[3]
+    mine = np.concatenate([[root], np.arange(dst, dst + end - first)])
+    inner = mine[node_n[mine] == 0]
+    inner = inner[~np.isin(inner, tasks[:, 0] - np.where(tasks[:, 0] >= first, shift, 0))]   # (no children yet)
+    node_a[inner] -= shift
+    tasks[tasks[:, 0] >= first, 0] -= shift
+    return dst + end - first
+
+
 
 
 @njit(inline="always", **JIT)
