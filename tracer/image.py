@@ -1,8 +1,9 @@
 """Images in and out through OpenImageIO, written atomically (temp file, then rename).
 
-EXR holds linear scene-referred Rec.709 (`oiio:ColorSpace` = lin_rec709_scene),
-half or float, with render metadata. PNG/JPEG/TIFF (8-bit) are display images:
-clipped to [0, 1] and sRGB-encoded by OIIO's colour conversion.
+EXR holds linear scene-referred Rec.709 (`colorInteropID` lin_rec709_scene, which
+OIIO reads back as `oiio:ColorSpace`), half or float, with render metadata.
+PNG/JPEG/TIFF (8-bit) are display images: clipped to [0, 1] and sRGB-encoded by
+OIIO's colour conversion.
 
 No file is written from pixels that are NaN or infinite, or (linear formats) beyond
 the largest 32-bit float: `ImageError` says how many and where. A half EXR whose
@@ -148,9 +149,23 @@ def _check_target(path) -> Path:
     return path
 
 
+#: OpenImageIO from 3.2 writes an EXR's ``oiio:ColorSpace`` as OpenEXR's standard ``colorInteropID``
+#: attribute, looking the name up in its colour configuration: building that configuration costs
+#: about 50 ms, a twentieth of a small frame's whole render. Our names are already Color Interop
+#: Forum IDs, so writing ``colorInteropID`` directly gives the same bytes without the lookup
+#: (tests/tracer/test_image.py compares the two files); an older OpenImageIO gets oiio:ColorSpace.
+EXR_INTEROP_ID = oiio.VERSION >= 30200
+
+
+def _colour_space_attribute(path: Path) -> str:
+    """The header attribute that names the colour space of the file at `path`."""
+    exr = path.suffix.lower() == ".exr"
+    return "colorInteropID" if exr and EXR_INTEROP_ID else "oiio:ColorSpace"
+
+
 def _write_atomic(buf: oiio.ImageBuf, path: Path, fmt, colourspace: str, metadata: dict | None) -> Path:
     """Write `buf` to a temporary file beside `path`, then rename it into place."""
-    buf.specmod().attribute("oiio:ColorSpace", colourspace)
+    buf.specmod().attribute(_colour_space_attribute(path), colourspace)
     for key, value in (metadata or {}).items():
         buf.specmod().attribute(key, value)
     with atomic_path(path) as tmp:

@@ -30,6 +30,20 @@ def test_exr_is_linear_half_with_metadata(tmp_path):
     assert np.allclose(back, _ramp(), rtol=2 ** -11)   # half precision; values above 1 kept
 
 
+@pytest.mark.parametrize("window", [None, (2, 1, 9, 6)])
+def test_exr_bytes_are_those_openimageio_writes_for_its_colour_space_name(tmp_path, window):
+    """write_image names the colour space without OIIO's colour configuration (image.EXR_INTEROP_ID):
+    the file is byte for byte the one OIIO writes when given oiio:ColorSpace, a frame and a tile."""
+    stamp = {"DateTime": "2026:01:01 00:00:00", "Software": "whitted test"}
+    ours = write_image(tmp_path / "ours.exr", _ramp(), stamp, window=window)
+    buf = image._to_buffer(_ramp(), window)
+    for key, value in {"oiio:ColorSpace": image.LINEAR, **stamp}.items():
+        buf.specmod().attribute(key, value)
+    buf.set_write_format(oiio.HALF)
+    assert buf.write(str(tmp_path / "oiio.exr"))
+    assert ours.read_bytes() == (tmp_path / "oiio.exr").read_bytes()
+
+
 def test_png_is_srgb_encoded_and_clipped(tmp_path):
     path = write_image(tmp_path / "a.png", _ramp())
     px = oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8)
