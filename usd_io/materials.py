@@ -40,7 +40,7 @@ from pxr import Sdr, Usd, UsdGeom, UsdShade
 
 from tracer import scene as S
 from tracer.builder import SceneBuilder
-from usd_io import materialx, mtlx_surface, valuetypes
+from usd_io import materialx, valuetypes
 from usd_io.report import Report, UsdLoadError
 from usd_io.textures import TextureReader
 from usd_io.values import describe, same_kind
@@ -125,6 +125,7 @@ class MaterialTable:
         key = ("mtlx", look.path)
         if key in self._rows:
             return self._rows[key]
+        from usd_io import mtlx_surface   # loads MaterialX: only for a stage with MaterialX looks
         surface = mtlx_surface.surface(look, self._report)
         if surface is None:
             self._rows[key] = self._default()

@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import MaterialX as mx
 from pxr import Pcp, Sdf, Usd
 
 from usd_io.report import Report
+
+if TYPE_CHECKING:   # the annotations only; Looks._read imports MaterialX when a stage has looks
+    import MaterialX as mx
 
 MTLX_SUFFIX = ".mtlx"
 #: Where usdMtlx puts a document's default prim and its materials (the arc's target is relative to these).
@@ -96,6 +99,7 @@ class Looks:
             self._report.warn(f"MaterialX file {arc.file} referenced by {arc.prim} does not exist: the "
                               "materials bound from it are missing")
             return None
+        import MaterialX as mx   # here, not at the top: a stage without MaterialX looks never loads it
         doc = mx.createDocument()
         try:
             mx.readFromXmlFile(doc, arc.file)
