@@ -14,7 +14,6 @@ import shlex
 import sys
 from pathlib import Path
 
-from whitted import batch
 from whitted.argtypes import (aa_depth, aa_threshold, non_negative_int, perfect_square, positive, prim_path,
                               spectral_samples, subdiv_level)
 from whitted.batch_args import (BATCH_EPILOG, add_batch_options, add_stitch_parser, check_batch_options,
@@ -23,6 +22,7 @@ from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, U
 from whitted.options import DEFAULT_RESOLUTION, RenderOptions
 from whitted.outputs import check_output
 from whitted.reporter import Reporter, one_line
+from whitted.start_up import import_render_path
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "UsageError", "build_parser", "main"]
 
@@ -206,7 +206,9 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_render(args, report: Reporter) -> int:
     """One frame or a batch: whitted.plan finds every usage error first, whitted.batch renders."""
     options = RenderOptions.from_args(args)
-    check_batch_options(options)
+    check_batch_options(options)              # before the tracer's import: --kernel-cache
+    import_render_path(renders_here=options.engine == "whitted" and not options.dask)
+    from whitted import batch
     return batch.run(options, report)
 
 

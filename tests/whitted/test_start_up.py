@@ -2,6 +2,7 @@
 because each one is start-up time that every `whitted render` process pays (benchmarks/start_up.py)."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -33,7 +34,42 @@ def test_a_plain_render_imports_none_of_the_libraries_it_does_not_use():
     out = subprocess.run([sys.executable, "-c", _PROBE, str(ROOT / "scenes" / "whitted.usda"),
                           json.dumps(sorted(NOT_ON_A_PLAIN_RENDER))],
                          cwd=ROOT, capture_output=True, text=True, check=True,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
     loaded = json.loads(out.stdout.splitlines()[-1])
     assert loaded == [], {name: NOT_ON_A_PLAIN_RENDER[name] for name in loaded}
 
+
+
+#: A fresh interpreter: import_render_path with the collector on (or off), then what it did, as JSON.
+_START = r"""
+import gc, json, sys
+if sys.argv[1] == "off":
+    gc.disable()
+collections = []
+gc.callbacks.append(lambda phase, info: collections.append(info["generation"]) if phase == "start" else None)
+from whitted.start_up import import_render_path
+import_render_path(renders_here=True)
+during, frozen = len(collections), gc.get_freeze_count()
+import_render_path(renders_here=True)
+print(json.dumps(dict(collections=during, frozen=frozen, again=gc.get_freeze_count() - frozen,
+                      enabled=gc.isenabled(), renderer="tracer.render" in sys.modules)))
+"""
+
+
+def _start_up(collector: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", _START, collector], cwd=ROOT, capture_output=True, text=True,
+                         check=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_the_render_path_is_imported_without_a_collection_and_frozen():
+    seen = _start_up("on")
+    assert seen["collections"] == 0                  # the collector is paused while the libraries load
+    assert seen["frozen"] > 100_000                  # what they made: numpy, usd-core, Numba, the tracer
+    assert seen["again"] == 0                        # once per process
+    assert seen["enabled"] and seen["renderer"]
+
+
+def test_a_collector_switched_off_stays_off():
+    seen = _start_up("off")
+    assert not seen["enabled"] and seen["renderer"]
