@@ -34,8 +34,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # One fresh process: the render's steps, a wall-clock mark after each.
 _STEPS = r"""
-import json, sys, time
-marks, seen = [], set()
+import gc, json, sys, time
+marks, seen, collecting = [], set(), [0.0, 0.0]    # [start of the running collection, CPU in collections]
+def watch(phase, info):     # the cyclic garbage collector's CPU time, per step
+    if phase == "start":
+        collecting[0] = time.process_time()
+    else:
+        collecting[1] += time.process_time() - collecting[0]
+gc.callbacks.append(watch)
 t, c = time.perf_counter(), time.process_time()
 def loaded():      # the project's compiled functions that hold an overload now (loaded from the cache)
     import numba.core.dispatcher as nd
@@ -45,13 +51,13 @@ def loaded():      # the project's compiled functions that hold an overload now 
             if isinstance(obj, nd.Dispatcher) and obj.__module__ == name and obj.overloads}
 def mark(name):
     global t, c
-    now, cpu = time.perf_counter(), time.process_time()
+    now, cpu, in_gc = time.perf_counter(), time.process_time(), collecting[1]
     new = set()
     if "numba" in sys.modules:
         new = loaded() - seen
         seen.update(new)
-    marks.append((name, now - t, cpu - c, sorted(new)))
-    t, c = time.perf_counter(), time.process_time()     # the scan is not the step's
+    marks.append((name, now - t, cpu - c, in_gc, sorted(new)))
+    t, c, collecting[1] = time.perf_counter(), time.process_time(), 0.0     # the scan is not the step's
 scene_path, width, height = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 import numpy; mark("import numpy")
 from pxr import Usd, UsdGeom, UsdShade, UsdLux, Sdf, Gf, Tf, Vt; mark("import pxr (usd-core)")
@@ -144,14 +150,15 @@ def main() -> int:
         if times:
             print(f"| {name} | {statistics.median(t[0] for t in times):.3f} "
                   f"| {statistics.median(t[1] for t in times):.3f} |")
-    print("\n| step (one fresh process, in order) | wall seconds | CPU seconds | compiled functions loaded "
-          "from the cache |\n|---|---|---|---|")
-    total = [0.0, 0.0]
-    for k, (name, _, _, new) in enumerate(runs[0]):
-        m = [statistics.median(r[k][col] for r in runs) for col in (1, 2)]
-        total = [total[0] + m[0], total[1] + m[1]]
-        print(f"| {name} | {m[0]:.3f} | {m[1]:.3f} | {', '.join(new)} |")
-    print(f"| sum of the medians (after the interpreter's start) | {total[0]:.3f} | {total[1]:.3f} | |")
+    print("\n| step (one fresh process, in order) | wall seconds | CPU seconds | of which garbage collection "
+          "| compiled functions loaded from the cache |\n|---|---|---|---|---|")
+    total = [0.0, 0.0, 0.0]
+    for k, (name, *_, new) in enumerate(runs[0]):
+        m = [statistics.median(r[k][col] for r in runs) for col in (1, 2, 3)]
+        total = [a + b for a, b in zip(total, m)]
+        print(f"| {name} | {m[0]:.3f} | {m[1]:.3f} | {m[2]:.3f} | {', '.join(new)} |")
+    print(f"| sum of the medians (after the interpreter's start) | {total[0]:.3f} | {total[1]:.3f} "
+          f"| {total[2]:.3f} | |")
     big = sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
     print(f"kernel cache: {len(sizes)} objects, {sum(sizes.values()) / 1e6:.1f} MB; largest "
           + ", ".join(f"{n} {s / 1e6:.2f} MB" for n, s in big))
