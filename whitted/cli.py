@@ -18,13 +18,14 @@ from whitted.argtypes import (aa_depth, aa_threshold, non_negative_int, perfect_
                               spectral_samples, subdiv_level)
 from whitted.batch_args import (BATCH_EPILOG, add_batch_options, add_stitch_parser, check_batch_options,
                                 cmd_stitch)
+from whitted.ending import run_then_end
 from whitted.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, UsageError, input_errors
 from whitted.options import DEFAULT_RESOLUTION, RenderOptions
 from whitted.outputs import check_output
 from whitted.reporter import Reporter, one_line
 from whitted.start_up import import_render_path
 
-__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "UsageError", "build_parser", "main"]
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "UsageError", "build_parser", "main", "run"]
 
 DESCRIPTION = """\
 Whitted renders USD stages (.usd, .usda, .usdc, .usdz) with a Numba-compiled
@@ -360,5 +361,11 @@ def main(argv: list[str] | None = None) -> int:
         raise
 
 
+def run() -> None:
+    """The `whitted` console script: main(), then the process ends without the interpreter's teardown
+    (whitted.ending); in-process callers use main()."""
+    run_then_end(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
