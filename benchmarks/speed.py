@@ -257,6 +257,9 @@ def section_compile(a, out: dict) -> None:
     print("\n## Compiling and starting\n")
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "numba"), PYTHONPATH=str(ROOT))
+        # bytecode cached, as an installed package has it: without, every process compiles the modules
+        # whose .pyc is missing or stale from source (0.1-0.2 s of a warm start; benchmarks/start_up.py)
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
         t0 = time.perf_counter()
         res = subprocess.run([sys.executable, "-c", _COMPILE_ALL, str(ROOT / "scenes" / "manifest.toml")],
                              env=env, capture_output=True, text=True, check=True, cwd=str(ROOT))

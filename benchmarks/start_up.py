@@ -123,9 +123,10 @@ def main() -> int:
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         env = child_env(os.environ.get("NUMBA_CACHE_DIR") or str(Path(tmp) / "numba"))
-        exe = Path(sys.executable).with_name("whitted")
-        cli = [str(exe)] if exe.exists() else [sys.executable, "-m", "whitted.cli"]
-        cli += ["render", a.scene, "-o", str(Path(tmp) / "f.exr"), "--res", *map(str, a.res), "-q"]
+        # `python -m whitted.cli` runs what the console script runs (whitted.cli.run), from the checkout
+        # on PYTHONPATH: an installed script may be older than its checkout's pyproject.toml
+        cli = [sys.executable, "-m", "whitted.cli", "render", a.scene, "-o", str(Path(tmp) / "f.exr"),
+               "--res", *map(str, a.res), "-q"]
         steps = [sys.executable, "-c", _STEPS, a.scene, *map(str, a.res)]
         other = None if a.against is None else child_env(env["NUMBA_CACHE_DIR"], a.against.resolve())
         for e in (env, other):
