@@ -6,7 +6,6 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from tracer import kernel
@@ -16,6 +15,7 @@ from tracer.effects import Effects, analyse, kernel_args
 from tracer.pack import camera_media, no_camera_media, pack
 from tracer.records import kernel_records
 from tracer.scene import Scene
+from tracer.threads import thread_count
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
     n_tiles = kernel.tile_count(width, r0, r1)
     counters = np.zeros((max(n_tiles, 1), kernel.N_COUNTERS), dtype=np.int64)
     stop = np.zeros(1, dtype=np.int64)
-    threads = max(1, threads or numba.get_num_threads())
+    threads = thread_count(threads)
     lock = threading.Lock()
     state = {"next": 0, "done": 0, "busy": 0.0, "error": None}
 

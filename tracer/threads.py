@@ -12,7 +12,14 @@ import numba
 
 
 def thread_count(threads: int | None) -> int:
-    """`threads`, or Numba's thread count (which `--threads` sets) when None."""
+    """`threads`, or Numba's thread count (which `--threads` sets) when None.
+
+    Asking Numba for its count starts its thread pool (0.1 s wall of a warm start), which nothing here
+    uses: the work runs on Python threads. Until the pool is started no one can have set the count
+    (numba.set_num_threads starts it first), so it is then NUMBA_NUM_THREADS, read from the config."""
+    from numba.np.ufunc import parallel
+    if not threads and not getattr(parallel, "_is_initialized", True):
+        return max(1, numba.config.NUMBA_NUM_THREADS)
     return max(1, threads or numba.get_num_threads())
 
 
