@@ -102,12 +102,17 @@ def child_env(cache: str, root: Path = ROOT) -> dict:
     return env
 
 
+#: Where the children run: not in a checkout, whose directory `python -m` and `-c` would put first on
+#: sys.path, ahead of the PYTHONPATH that says which checkout a child runs.
+NEUTRAL = tempfile.gettempdir()
+
+
 def wall(cmd: list[str], env: dict) -> tuple[float, float]:
     """Wall and CPU (user + system) seconds of one process: on a shared machine its CPU time is
     the steadier figure, the wall time the one a user waits."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=str(ROOT))
+    subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=NEUTRAL)
     seconds = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return seconds, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
@@ -121,6 +126,7 @@ def main() -> int:
     ap.add_argument("--against", type=Path, default=None, metavar="CHECKOUT",
                     help="another checkout (e.g. a worktree of main) whose whole render is timed alternately")
     a = ap.parse_args()
+    a.scene = str(Path(a.scene).resolve())      # the children run elsewhere (NEUTRAL)
     with tempfile.TemporaryDirectory() as tmp:
         env = child_env(os.environ.get("NUMBA_CACHE_DIR") or str(Path(tmp) / "numba"))
         # `python -m whitted.cli` runs what the console script runs (whitted.cli.run), from the checkout
@@ -138,7 +144,7 @@ def main() -> int:
             if other is not None:
                 against.append(wall(cli, other))
             bare.append(wall([sys.executable, "-c", "pass"], env))
-            out = subprocess.run(steps, env=env, check=True, capture_output=True, text=True, cwd=str(ROOT))
+            out = subprocess.run(steps, env=env, check=True, capture_output=True, text=True, cwd=NEUTRAL)
             runs.append(json.loads(out.stdout.splitlines()[-1]))
         os.environ["NUMBA_CACHE_DIR"] = env["NUMBA_CACHE_DIR"]
         sys.path.insert(0, str(ROOT))
