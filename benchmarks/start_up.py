@@ -63,7 +63,7 @@ import numpy; mark("import numpy")
 from pxr import Usd, UsdGeom, UsdShade, UsdLux, Sdf, Gf, Tf, Vt; mark("import pxr (usd-core)")
 import numba; mark("import numba")
 import OpenImageIO; mark("import OpenImageIO")
-import whitted.cli; mark("import whitted.cli")
+import whitted.cli, whitted.batch; mark("import whitted.cli, whitted.batch")
 import usd_io, tracer.render, tracer.image; mark("import usd_io, tracer.render, tracer.image")
 from usd_io.report import Report
 from usd_io.stage import open_stage
