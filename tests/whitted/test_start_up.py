@@ -48,6 +48,7 @@ if sys.argv[1] == "off":
 collections = []
 gc.callbacks.append(lambda phase, info: collections.append(info["generation"]) if phase == "start" else None)
 from whitted.start_up import import_render_path
+collections.clear()            # only what the call itself ran
 import_render_path(renders_here=True)
 during, frozen = len(collections), gc.get_freeze_count()
 import_render_path(renders_here=True)
