@@ -42,7 +42,7 @@ from tracer.threads import run_pieces
 from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, point_on_ray, ray_shear,
                               shape_surface, watertight_bounded)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
-from tracer.vec import JIT, normalize3
+from tracer.vec import HOT, JIT, normalize3
 
 #: Object kind of a mesh instance (analytic kinds are tracer.scene's).
 MESH_OBJECT = 4
@@ -144,7 +144,7 @@ def hit_triangle_row(v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tmax):
                               v[tri, 4], v[tri, 5], v[tri, 6], v[tri, 7], v[tri, 8], tmin, tmax)
 
 
-@njit(**JIT)
+@njit(**HOT)
 def hit_shape_row(kind, inst, obj, ox, oy, oz, dx, dy, dz, tmin, tmax):
     """`tracer.intersect.hit_shape` for the analytic shape of object `obj`, its params read by index."""
     p = I_PARAMS
@@ -229,7 +229,7 @@ def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, s
     return tbest, best, bu, bv, bdt
 
 
-@njit(**JIT)
+@njit(**HOT)
 def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
     """Closest hit along the world ray in (tmin, tmax): (t, object, part_or_triangle, b1, b2, delta_t);
     object -1 = miss; delta_t bounds the error of a triangle hit's t (INF for an analytic shape).
@@ -325,7 +325,7 @@ def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax
                 seen = 1
 
 
-@njit(**JIT)
+@njit(**HOT)
 def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     """What the segment (0, tmax) of the ray meets: 2 = an opaque surface (the walk stops there),
     1 = transparent surfaces only, 0 = nothing."""
@@ -372,7 +372,7 @@ def shadow_transmittance(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     return transparent_crossings(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack)
 
 
-@njit(**JIT)
+@njit(**HOT)
 def transparent_crossings(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     """The product of (1 - opacity) over every surface the segment (0, tmax) crosses, found in order
     by closest hits, each spawned again on the far side of the last; 0 at an opaque one."""
@@ -420,7 +420,7 @@ def world_error(inst, obj, ex, ey, ez):
     return err
 
 
-@njit(**JIT)
+@njit(**HOT)
 def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
     """World hit point, unit geometric normal, unit shading normal (both outward, unflipped),
     the material index and the point's rounding-error scale.

@@ -7,7 +7,9 @@ and two threads touching one counter bounce its cache line between cores. `borro
 with the meminfo (and parent) of every array member set to NULL, and NRT_incref/NRT_decref of NULL
 return at once. Invariant, kept by the caller: the owner of the data outlives every borrowed copy.
 The kernel borrows its arguments (owned by the Python caller for the whole call) and each tile's
-scratch (owned by the tile's own loop iteration).
+scratch (owned by the tile's own loop iteration). The functions below `render_tiles` go further:
+they are compiled without reference counting at all (`tracer.vec.HOT`), since even a call of
+NRT_incref on NULL per array argument and per view was a quarter to a third of the trace time.
 
 `f32_bits(i)`: the float32 whose bit pattern is the int32 i, as float64; BVH nodes keep their
 float32 bounds and int32 links in one int32 row of 32 bytes (`tracer.accel`).

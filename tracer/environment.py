@@ -28,7 +28,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from tracer.vec import JIT
+from tracer.vec import HOT, JIT
 
 #: The kernel's environment: radiance L (3,), latlong texels (H, W, 3) float32 ((1, 1, 3) zeros when
 #: the dome is a constant colour), has_texture (0/1), rotation world -> dome frame (3, 3) (the
@@ -62,7 +62,7 @@ def environment_off() -> EnvKernel:
     return EnvKernel(np.zeros(3), np.zeros((1, 1, 3), dtype=np.float32), 0, np.eye(3), np.zeros(3), False)
 
 
-@njit(**JIT)
+@njit(**HOT)
 def latlong_lookup(texels, x, y, z):
     """Bilinear latlong texel (r, g, b) in dome-frame direction (x, y, z), exactly as POV-Ray
     looks up a spherical image_map at the point (-z, y, x) (the sky_sphere's rotate <0,90,0>)."""
@@ -119,7 +119,7 @@ def latlong_lookup(texels, x, y, z):
     return r, g, b
 
 
-@njit(**JIT)
+@njit(**HOT)
 def env_radiance(env, dx, dy, dz):
     """Radiance (r, g, b) the environment sends back along the escaping world direction (dx, dy, dz)."""
     lr, lg, lb = env.radiance[0], env.radiance[1], env.radiance[2]

@@ -53,7 +53,7 @@ from tracer.records import kernel_records
 from tracer.scene import MAX_AA_DEPTH
 from tracer.scatter import KIND_CAMERA, KIND_REFLECT, KIND_TIR, KIND_TRANSMIT, scatter  # noqa: F401
 from tracer.shade import hit_material, local_shading
-from tracer.vec import normalize3
+from tracer.vec import HOT, normalize3
 
 # ray-log columns (`trace_ray`): one row per ray popped from the stack
 L_O, L_D, L_W, L_DEPTH, L_NMED, L_OBJ, L_T, L_G, L_PARENT, L_KIND, L_LOCAL, L_ETA, L_FRESNEL, L_MEDIA = (
@@ -72,7 +72,7 @@ CR_COLS = 7
 BATCH = 1024
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(**HOT)
 def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows, refraction, fog, env,
                   textures, soft_shadows, spectral, cm, out, log, colours):
     """Radiance (r, g, b) into out[k] along camera ray cam_rays[k] (`CR_*` columns), k < n: the
@@ -255,7 +255,7 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
     keep_alive(acc_owner, acc_owner)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(**HOT)
 def stratified_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral,
                     width, height, n_sub, max_depth, x0, y0, x1, y1, image, st, cnt, batch, out, acc, stop, colours):
     """Pixels [x0, x1) x [y0, y1), each the box-filtered mean of its n_sub x n_sub stratified camera
@@ -317,7 +317,7 @@ def stratified_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, tex
     return True
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(**HOT)
 def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textures, lens, soft_shadows, spectral, aa,
                   width, height, max_depth, x0, y0, x1, y1, image, split, st, cnt, corners, buf, quads, batch, out,
                   stop, colours):
@@ -446,7 +446,7 @@ def _store_lattice(out, q, cnt, dst, row):
     dst[row, 4], dst[row, 5], dst[row, 6] = encode(r), encode(g), encode(b)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(**HOT)
 def lens_seed(lens, x, y, n_samples):
     """`tracer.depth_of_field.pixel_lens_seed` of pixel (x, y) for a thin lens (radius > 0), else (0, 0, 0).
     Not inlined: Numba prunes `lens is not None` for a None argument of a compiled function only."""
@@ -456,7 +456,7 @@ def lens_seed(lens, x, y, n_samples):
     return 0.0, 0.0, 0
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(**HOT)
 def camera_ray(cam, lens, ortho, x0, y0, k, n_samples, lu0, lv0, lshift):
     """The camera ray through film point (x0, y0) in [-1/2, 1/2]^2 (y up): pinhole, orthographic, or
     (lens not None, radius > 0: a switched-off lens has radius 0) thin lens from pupil sample k of n_samples towards the focus-plane

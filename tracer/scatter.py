@@ -29,7 +29,7 @@ from tracer.pack import MAX_MEDIA
 from tracer.raystack import (C_ENERGY_GAIN, C_MEDIA_OVERFLOW, S_MDISP, S_MEDIA, S_MIOR, S_NEW_MDISP, S_NEW_MEDIA,
                              S_NEW_MIOR, push)
 from tracer.shade import fresnel_dielectric, reflect, schlick, transmitted_ray
-from tracer.vec import JIT
+from tracer.vec import HOT, JIT
 
 #: Relative slack when comparing the children's weights with their parent's (rounding of 1 - F etc.).
 ENERGY_SLACK = 1e-12
@@ -37,7 +37,7 @@ ENERGY_SLACK = 1e-12
 KIND_CAMERA, KIND_REFLECT, KIND_TRANSMIT, KIND_TIR = 0, 1, 2, 3
 
 
-@njit(**JIT)
+@njit(**HOT)
 def cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, entering, nmed):
     """The indices (and dispersions) on the two sides of the interface of object `obj`, and the
     transmitted ray's media in the scratch rows S_NEW_*: (n_i, n_t, d_i, d_t, new_n)."""
@@ -89,7 +89,7 @@ def cross_interface(mats, spectral, scratch, counters, obj, is_mesh, mat, enteri
     return 1.0, 1.0, d_i, d_t, nmed - 1
 
 
-@njit(**JIT)
+@njit(**HOT)
 def scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat, entering,
             px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb, depth, nmed, wave, ptag):
     """Push the children of a hit (normals facing the incoming ray d); returns (sp, eta, F), with
@@ -153,7 +153,7 @@ def scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mes
     return sp, eta, fres
 
 
-@njit(**JIT)
+@njit(**HOT)
 def split(spectral, rays, sp, scratch, counters, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, ex, ey, ez,
           qx, qy, qz, err, cos_i, n_i, n_t, d_i, d_t, gloss, opacity, wr, wg, wb, depth, nmed, new_n, ptag):
     """A white ray meets a dispersive interface: push one child per band k and the white reflection.

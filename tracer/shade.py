@@ -21,7 +21,7 @@ from tracer.columns import (L_DIR, L_FADE, L_INTENSITY, L_IRRADIANCE, L_KIND, L_
 #: The one-sided emitters' cut-off and the area-light modes are the exporter's too: tracer.lightfacts.
 from tracer.lightfacts import AREA_DISK, AREA_DISTANT, AREA_RECT, AREA_SPHERE, COS_ONE_SIDED  # noqa: F401
 from tracer.textures import hit_terms
-from tracer.vec import JIT, normalize3
+from tracer.vec import HOT, JIT, normalize3
 
 #: POV-Ray's test for a light on the far side of the surface.
 NDL_MIN = 1.0e-10
@@ -93,7 +93,7 @@ def _area_sample(lights, area, li, mode, u, v, circular, a1x, a1y, a1z, a2x, a2y
     return lx, ly, lz, dist, fac
 
 
-@njit(**JIT)
+@njit(**HOT)
 def area_light(G, mats, lights, area, li, px, py, pz, gx, gy, gz, nx, ny, nz, vx, vy, vz, err, ks, n_exp, stack,
                lgrid):
     """Light li sampled on its N x N grid (POV-Ray's area_light with area_illumination on).
@@ -216,7 +216,7 @@ QUAD_STACK = 3 * QUAD_LEVELS + 4
 LIGHT_ADAPTIVE_THRESHOLD = 0.1
 
 
-@njit(**JIT)
+@njit(**HOT)
 def quadtree_visibility(G, mats, area, li, n, px, py, pz, gx, gy, gz, err, stack, lgrid, csum):
     """POV-Ray's adaptive area-light shadow (trace.cpp TraceAreaLightSubsetShadowRay): the region
     [u1, u2] x [v1, v2] of grid indices, from the whole grid at level 0, takes its four corners'

@@ -35,7 +35,7 @@ from tracer.scene import (MAP_COUNT, MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MA
                           WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR)
 # The scene's side (no Numba: pov_export reads it too), re-exported for the kernel's callers.
 from tracer.texture_data import TextureData, kernel_textures, texel_table, used_textures  # noqa: F401
-from tracer.vec import JIT
+from tracer.vec import HOT, JIT
 
 
 def textures_off(n_materials: int) -> TextureData:
@@ -63,7 +63,7 @@ def wrap_index(i, n, mode):
     return i % n                 # repeat
 
 
-@njit(**JIT)
+@njit(**HOT)
 def sample(pixels, head, k, s, t):
     """Bilinear texel of kernel texture k (its header head[k], `tracer.columns` X_*) at texture
     coordinates (s, t), its st transform applied: (r, g, b), texel centres at ((i + 1/2)/W, 1 - (j + 1/2)/H)."""
@@ -113,7 +113,7 @@ def highlight_exponent(roughness):
     return min(max(2.0 / (alpha * alpha) - 2.0, 1.0), MAX_HIGHLIGHT_EXPONENT)
 
 
-@njit(**JIT)
+@njit(**HOT)
 def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz):
     """The shading terms at a hit on packed triangle `tri` (-1: not a mesh) with barycentrics (b1, b2)
     where material `mat`'s texture maps apply (a mesh with uvs), else the constants given: albedo,
@@ -167,7 +167,7 @@ def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
     return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
 
 
-@njit(**JIT)
+@njit(**HOT)
 def mapped_normal(tan, tri, b0, b1, b2, mx, my, mz, nx, ny, nz):
     """The shading normal n perturbed by the tangent-space normal (mx, my, mz): normalize(mx T + my B + mz n)
     with T the corner tangents of packed triangle tri (tan (T,3,6): T, B per corner) interpolated and

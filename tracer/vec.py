@@ -5,6 +5,14 @@ import math
 from numba import njit
 
 JIT = dict(cache=True, error_model="numpy", nogil=True)
+#: The options of the hot path's functions (everything `tracer.kernel.render_tiles` calls per ray):
+#: compiled without Numba's reference counting (NRT), so no NRT_incref/NRT_decref call per array
+#: argument, member and view. Invariant: such a function allocates nothing (Numba refuses to compile
+#: an allocation without NRT) and every array it sees is owned by a caller that outlives the call
+#: (`render_tiles` and `trace_ray` own theirs). Measured (1 thread, 320x240, 4 spp, alternated
+#: processes, images bit-identical): demo 0.43-0.62 -> 0.31-0.33 s, light_distant 1.16-1.69 ->
+#: 0.86-0.87 s, tex_transform_grid 0.23-0.29 -> 0.14-0.15 s.
+HOT = dict(JIT, _nrt=False)
 
 
 
