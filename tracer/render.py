@@ -88,8 +88,9 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
     to at most a 1 / (GUIDED_SHARE threads) share of the tiles left (guided self-scheduling), so the
     last batches are small and the threads finish together. The calling thread only watches: it asks `cancelled` (None, or a callable) every WATCH_SECONDS
     and, when it says True or when the calling thread is interrupted (Ctrl-C, or SIGTERM turned into
-    KeyboardInterrupt), raises the kernel's stop flag, which every worker reads before each pixel:
-    the render stops within about a pixel's time, whatever its size (`Cancelled`, or the interrupt
+    KeyboardInterrupt), raises the kernel's stop flag, which every worker reads before each batch of
+    at most `tracer.kernel.BATCH` camera rays: the render stops within about a batch's time,
+    whatever the samples per pixel (`Cancelled`, or the interrupt
     re-raised; the image is then incomplete). progress: None, or a callable given (tiles done, tiles
     in all) after each batch. Tiles are independent, so the image does not depend on the thread
     count or the batches. timeline: None, or a list given one `Batch` per batch rendered, to see
