@@ -499,7 +499,7 @@ def closest_hits(G, origins, directions, tmin, tmax):
                                                directions[i, 0], directions[i, 1], directions[i, 2],
                                                tmin, tmax, stack)
         ts[i], objs[i], parts[i], b1s[i], b2s[i], dts[i] = t, obj, part, b1, b2, dt
-    keep_alive(stack_owner, stack_owner)
+    keep_alive(stack_owner)
     return ts, objs, parts, b1s, b2s, dts
 
 
@@ -515,5 +515,5 @@ def occlusions(G, mats, origins, directions, tmax):
     for i in range(n):
         out[i] = occlusion(G, mats, origins[i, 0], origins[i, 1], origins[i, 2], directions[i, 0],
                            directions[i, 1], directions[i, 2], tmax[i], stack)
-    keep_alive(stack_owner, stack_owner)
+    keep_alive(stack_owner)
     return out

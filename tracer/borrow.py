@@ -50,12 +50,13 @@ def borrowed(typingctx, value):
 
 
 @intrinsic
-def keep_alive(typingctx, a, b):
-    """Use `a` and `b` here: Numba frees an array right after its last use, so the owner of borrowed
-    data must be used after the last use of every borrowed copy. Generates no code of its own."""
+def keep_alive(typingctx, owners):
+    """Use `owners` (an array, or a tuple of the owners) here: Numba frees an array right after its
+    last use, so the owner of borrowed data must be used after the last use of every borrowed copy.
+    Generates no code of its own."""
     def codegen(context, builder, sig, args):
         return context.get_dummy_value()
-    return types.none(a, b), codegen
+    return types.none(owners), codegen
 
 
 @intrinsic

@@ -146,7 +146,8 @@ def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows
             ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz = hit_material(mats, mat, env, textures, colours,
                                                                          part if is_mesh else -1, b1, b2, nx, ny, nz)
             lr, lg, lb, n_sh = local_shading(G, mats, lights, mat, px, py, pz, gx, gy, gz, nx, ny, nz, -dx, -dy, -dz,
-                                             err, stack, lgrid, shadows, soft_shadows, ar, ag, ab, ks, n_exp, er, eg, eb)
+                                             err, stack, lgrid, shadows, soft_shadows, ar, ag, ab, ks, n_exp,
+                                             er, eg, eb)
             counters[C_SHADOW] += n_sh
             rr += wr * lr
             rg += wg * lg
@@ -156,9 +157,9 @@ def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows
                 log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
             if depth >= max_depth:
                 continue
-            sp, eta, fres = scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat, entering,
-                                    px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb, depth, nmed, wave,
-                                    4 * row)
+            sp, eta, fres = scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat,
+                                    entering, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb,
+                                    depth, nmed, wave, 4 * row)
             if log is not None and row >= 0:
                 log[row, L_ETA] = eta
                 log[row, L_FRESNEL] = fres
@@ -250,9 +251,8 @@ def render_tiles(G, mats, lights, cam, cm, shadows, refraction, fog, env, textur
             return
         for c in range(N_COUNTERS):
             counters[k, c] = cnt[c]
-    keep_alive(st_owner, cnt_owner)    # Numba frees an array after its last use: the owners outlive their copies
-    keep_alive(batch_owner, out_owner)
-    keep_alive(acc_owner, acc_owner)
+    # Numba frees an array after its last use: the owners outlive their copies
+    keep_alive((st_owner, cnt_owner, batch_owner, out_owner, acc_owner))
 
 
 @njit(**HOT)
@@ -291,12 +291,9 @@ def stratified_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, tex
             fy = 0.5 - (y + (j + 0.5) / n_sub) / height
             fx = (x + (i + 0.5) / n_sub) / width - 0.5
             ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, ortho, fx, fy, sample, n2, lu0, lv0, lshift)
-            batch[q, CR_O], batch[q, CR_O + 1], batch[q, CR_O + 2] = ox, oy, oz
-            batch[q, CR_D], batch[q, CR_D + 1], batch[q, CR_D + 2] = dx, dy, dz
-            batch[q, CR_MEDIA] = cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0
-        cnt[C_CAMERA] += m
-        trace_samples(G, mats, lights, batch, m, max_depth, st, cnt, shadows, refraction, fog, env, textures,
-                      soft_shadows, spectral, cm, out, None, colours)
+            _put_camera_ray(batch, q, ox, oy, oz, dx, dy, dz, cm.map[y * n_sub + j, x * n_sub + i] if per_sample else 0)
+        _trace_batch(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
+                     st, cnt, batch, out, m, colours)
         for q in range(m):
             p = (s0 + q) // n2
             r, g, b = out[q, 0], out[q, 1], out[q, 2]
@@ -337,8 +334,8 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
         for x in range(x0, x1 + 1):
             _lattice_ray(cam, lens, width, height, x * S, y * S, depth, batch, m)
             m += 1
-    _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
-                   st, cnt, batch, out, m, colours)
+    _trace_batch(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
+                 st, cnt, batch, out, m, colours)
     for q in range(m):
         _store_lattice(out, q, cnt, corners, q)
     for y in range(y0, y1):
@@ -373,22 +370,18 @@ def adaptive_tile(G, mats, lights, cam, cm, shadows, refraction, fog, env, textu
                     h = step // 2
                     m = 0
                     for mid in range(5):      # left, top, right, bottom midpoints, centre
-                        ix = bx + (0 if mid == 0 else step if mid == 2 else h)
-                        iy = by + (0 if mid == 1 else step if mid == 3 else h)
-                        p = iy * n_lat + ix
-                        if buf[p, 3] == 0.0:
+                        ix, iy = _midpoint(bx, by, step, mid)
+                        if buf[iy * n_lat + ix, 3] == 0.0:
                             _lattice_ray(cam, lens, width, height, x * S + ix, y * S + iy, depth, batch, m)
                             m += 1
                     if m > 0:
-                        _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows,
-                                       spectral, max_depth, st, cnt, batch, out, m, colours)
+                        _trace_batch(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows,
+                                     spectral, max_depth, st, cnt, batch, out, m, colours)
                     q = 0
                     for mid in range(5):      # the same midpoints, in the same order
-                        ix = bx + (0 if mid == 0 else step if mid == 2 else h)
-                        iy = by + (0 if mid == 1 else step if mid == 3 else h)
-                        p = iy * n_lat + ix
-                        if buf[p, 3] == 0.0:
-                            _store_lattice(out, q, cnt, buf, p)
+                        ix, iy = _midpoint(bx, by, step, mid)
+                        if buf[iy * n_lat + ix, 3] == 0.0:
+                            _store_lattice(out, q, cnt, buf, iy * n_lat + ix)
                             q += 1
                     traced += m
                     for q in range(4):
@@ -420,15 +413,29 @@ def _lattice_ray(cam, lens, width, height, lx, ly, depth, batch, q):
     shift = MAX_AA_DEPTH - depth
     lu0, lv0, _ = lens_seed(lens, lx << shift, ly << shift, 1)
     ox, oy, oz, dx, dy, dz = camera_ray(cam, lens, cam[5, 2] > 0.5, fx, fy, 0, 1, lu0, lv0, 0)
-    batch[q, CR_O], batch[q, CR_O + 1], batch[q, CR_O + 2] = ox, oy, oz
-    batch[q, CR_D], batch[q, CR_D + 1], batch[q, CR_D + 2] = dx, dy, dz
-    batch[q, CR_MEDIA] = 0
+    _put_camera_ray(batch, q, ox, oy, oz, dx, dy, dz, 0)
 
 
 @njit(inline="always", cache=True, error_model="numpy", nogil=True)
-def _trace_lattice(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
-                   st, cnt, batch, out, m, colours):
-    """`trace_samples` of the first m lattice rays of batch, counted as camera rays."""
+def _midpoint(bx, by, step, mid):
+    """Lattice point `mid` of the square of side `step` at (bx, by) that a split adds: 0 left, 1 top,
+    2 right, 3 bottom midpoint, 4 centre."""
+    h = step // 2
+    return bx + (0 if mid == 0 else step if mid == 2 else h), by + (0 if mid == 1 else step if mid == 3 else h)
+
+
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _put_camera_ray(batch, q, ox, oy, oz, dx, dy, dz, media):
+    """batch[q]: a camera ray (`CR_*` columns) starting inside camera media set `media`."""
+    batch[q, CR_O], batch[q, CR_O + 1], batch[q, CR_O + 2] = ox, oy, oz
+    batch[q, CR_D], batch[q, CR_D + 1], batch[q, CR_D + 2] = dx, dy, dz
+    batch[q, CR_MEDIA] = media
+
+
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+def _trace_batch(G, mats, lights, cm, shadows, refraction, fog, env, textures, soft_shadows, spectral, max_depth,
+                 st, cnt, batch, out, m, colours):
+    """`trace_samples` of the first m camera rays of batch into out, counted as camera rays."""
     cnt[C_CAMERA] += m
     trace_samples(G, mats, lights, batch, m, max_depth, st, cnt, shadows, refraction, fog, env, textures,
                   soft_shadows, spectral, cm, out, None, colours)

@@ -79,6 +79,15 @@ def kernel_textures(scene: Scene, packed, force: bool = False, sources: list | N
     return texture_record(scene, used, len(packed.tri_v), sources)
 
 
+def blank_heads(n: int) -> np.ndarray:
+    """(max(n, 1), X_COLS) texture headers of 1 x 1 images at offset 0, repeat wrap, black border,
+    identity st transform: filled in per texture, or (no texture) the one black texel nobody samples."""
+    head = np.zeros((max(n, 1), X_COLS))
+    head[:, X_WIDTH] = head[:, X_HEIGHT] = 1.0
+    head[:, X_XFORM:X_XFORM + 6] = np.eye(2, 3).reshape(6)
+    return head
+
+
 def texture_record(scene: Scene, rows, n_tri: int, sources: list) -> TextureData:
     """`TextureData` of texture rows `rows` (the others read as absent) for `n_tri` packed triangles
     whose prototype triangles `sources` lists (`tracer.pack.pack`)."""
@@ -87,9 +96,7 @@ def texture_record(scene: Scene, rows, n_tri: int, sources: list) -> TextureData
     maps = scene.materials.maps
     m_tex = np.array([[remap.get(int(k), -1) for k in row] for row in maps], dtype=np.int32).reshape(-1, MAP_COUNT)
     parts = []
-    head = np.zeros((max(len(rows), 1), X_COLS))     # no rows (force): one black texel nobody samples
-    head[:, X_WIDTH:X_HEIGHT + 1] = 1.0
-    head[:, X_XFORM:X_XFORM + 6] = np.eye(2, 3).reshape(6)
+    head = blank_heads(len(rows))     # no rows (force): one black texel nobody samples
     start = 0
     for r, k in enumerate(rows):
         texels = texel_table(scene, int(k))

@@ -28,24 +28,22 @@ import math
 import numpy as np
 from numba import njit
 
-from tracer.columns import (T_COLS, T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF, X_BORDER, X_COLS,
+from tracer.columns import (T_COLS, T_DIFFUSE, T_F0D, T_METALLIC, T_ROUGHNESS, T_SPECULAR, T_SPECWF, X_BORDER,
                             X_HEIGHT, X_OFF, X_WIDTH, X_WRAP, X_XFORM)
 from tracer.material_terms import MAX_HIGHLIGHT_EXPONENT, MIN_ROUGHNESS
 from tracer.scene import (MAP_COUNT, MAP_DIFFUSE, MAP_EMISSIVE, MAP_METALLIC, MAP_NORMAL, MAP_ROUGHNESS, MAP_SPECULAR,
                           WRAP_BLACK, WRAP_CLAMP, WRAP_MIRROR)
 # The scene's side (no Numba: pov_export reads it too), re-exported for the kernel's callers.
-from tracer.texture_data import TextureData, kernel_textures, texel_table, used_textures  # noqa: F401
+from tracer.texture_data import TextureData, blank_heads, kernel_textures, texel_table, used_textures  # noqa: F401
 from tracer.vec import HOT, JIT
 
 
 def textures_off(n_materials: int) -> TextureData:
     """The `textures` argument of a scene without textures: the type of a textured scene's, every
     material without maps (`m_any` 0), one black texel and one triangle that nothing reads."""
-    head = np.zeros((1, X_COLS))
-    head[0, X_WIDTH] = head[0, X_HEIGHT] = 1.0
-    head[0, X_XFORM:X_XFORM + 6] = np.eye(2, 3).reshape(6)
     return TextureData(
-        pixels=np.zeros((1, 3)), head=head, m_tex=np.full((max(n_materials, 1), MAP_COUNT), -1, dtype=np.int32),
+        pixels=np.zeros((1, 3)), head=blank_heads(1),
+        m_tex=np.full((max(n_materials, 1), MAP_COUNT), -1, dtype=np.int32),
         m_any=np.zeros(max(n_materials, 1), dtype=np.uint8), m_in=np.zeros((1, T_COLS)),
         tri_uv=np.zeros((1, 3, 2)), tri_has_uv=np.zeros(1, dtype=np.uint8), tri_tan=np.zeros((1, 3, 6)))
 
