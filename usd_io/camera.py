@@ -31,6 +31,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdRender
 from tracer import scene as S
 from tracer.camera import conform_aperture
 from usd_io.report import Report, UsdLoadError, stage_file
+from usd_io.stage_cache import StageCache, fact, reuse
 from usd_io.values import finite_number
 from usd_io.xforms import Transforms, to_column, to_row
 
@@ -49,12 +50,13 @@ def stage_cameras(stage: Usd.Stage) -> list[Usd.Prim]:
 
 def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, transforms: Transforms,
                   width: int, height: int, bounds: Gf.Range3d, report: Report,
-                  conform: str = CONFORM_POLICY,
-                  settings: Usd.Prim | None = None) -> tuple[S.Camera, str | None]:
+                  conform: str = CONFORM_POLICY, settings: Usd.Prim | None = None,
+                  cache: StageCache | None = None) -> tuple[S.Camera, str | None]:
     """The scene camera and its prim path (None for the default framing camera); `conform` is the
     aspectRatioConformPolicy (UsdRender) fitting the film window to the image; `settings` the stage's
-    RenderSettings prim (its disableDepthOfField)."""
-    cameras = stage_cameras(stage)
+    RenderSettings prim (its disableDepthOfField). With a `usd_io.stage_cache.StageCache`, a camera
+    prim that cannot change with time (`fixed_camera`) is converted once."""
+    cameras = fact(cache, "cameras", lambda: stage_cameras(stage))
     listed = ", ".join(str(c.GetPath()) for c in cameras) or "none"
     if requested is not None:
         prim = stage.GetPrimAtPath(requested) if Sdf.Path.IsValidPathString(requested) else None
@@ -79,7 +81,20 @@ def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, t
                     f"{'-Y' if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else '+Z'}, "
                     f"{FREE_CAMERA_FOV:g} degree field of view, frame fit {FRAME_FIT:g})")
         return camera, None
-    return usd_camera(prim, time, transforms, width, height, report, conform, settings), str(prim.GetPath())
+
+    def make(recording):
+        return usd_camera(prim, time, transforms, width, height, recording, conform, settings)
+    key = ("camera", str(prim.GetPath()), width, height, conform, str(settings.GetPath()) if settings else None)
+    return reuse(cache, key, prim, report, make, keep=lambda _: fixed_camera(prim, settings, cache)), \
+        str(prim.GetPath())
+
+
+def fixed_camera(prim: Usd.Prim, settings: Usd.Prim | None, cache: StageCache) -> bool:
+    """Whether the camera `prim` converts the same at every time code, given that nothing under it might
+    vary (`StageCache.reuse` checks that): its transform cannot vary and neither can the RenderSettings'
+    disableDepthOfField."""
+    dof = UsdRender.Settings(settings).GetDisableDepthOfFieldAttr() if settings is not None else None
+    return cache.transform_fixed(prim) and not (dof and dof.ValueMightBeTimeVarying())
 
 
 def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width: int, height: int,

@@ -90,16 +90,19 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
              conform: str, render_settings: Usd.Prim | None, subdiv_level: int | None = None,
              cache: StageCache | None = None) -> Conversion:
     time = choose_time(stage, frame, report)
-    require_no_cycle(stage)   # before USD computes any bounds: it would recurse until the stack overflows
-    transforms = Transforms(time)
+    if time.IsDefault():
+        cache = None   # what cannot vary over the time codes may still differ at Default (usd_io.stage_cache)
+    # before USD computes any bounds: it would recurse until the stack overflows
+    require_no_cycle(stage, cache)
+    transforms = Transforms(time, cache)
     builder = SceneBuilder()
-    found = walk(stage.GetPseudoRoot(), time, report)
+    found = walk(stage.GetPseudoRoot(), time, report, cache=cache)
     frame_bounds = functools.cache(lambda: world_bounds(stage, time))   # once: the camera and the lights
 
     @functools.cache
     def chosen_camera():   # first asked for by a subdivision surface's default level, else after the geometry
         return choose_camera(stage, camera, time, transforms, settings.width, settings.height,
-                             frame_bounds(), report, conform=conform, settings=render_settings)
+                             frame_bounds(), report, conform=conform, settings=render_settings, cache=cache)
 
     levels = SubdivLevels(subdiv_level, lambda: chosen_camera()[0], settings.width, settings.height, report)
     materials = MaterialTable(builder, time, report, Looks(stage, report), cache)

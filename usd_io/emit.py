@@ -53,7 +53,7 @@ class GeometryEmitter:
             instancer.require_acyclic(prim, enclosing)
             path = str(prim.GetPath())
             for group in instancer.expand(prim, self._time, self._transforms, self._report):
-                inner = walk(group.root, self._time, self._report, prototype=True)
+                inner = walk(group.root, self._time, self._report, prototype=True, cache=self._cache)
                 for light in inner.lights:
                     self._report.note("lights inside PointInstancer prototypes are not instanced", str(light.GetPath()),
                                       noun="light", tail="skipped")

@@ -22,6 +22,7 @@ from pxr import Gf, Usd, UsdGeom
 
 from usd_io import valuetypes
 from usd_io.report import Report, UsdLoadError
+from usd_io.stage_cache import StageCache, fact
 from usd_io.xforms import Transforms, checked, invertible
 
 
@@ -138,9 +139,10 @@ def instancer_cycle(stage: Usd.Stage) -> tuple[Usd.Prim, list[str]] | None:
     return None
 
 
-def require_no_cycle(stage: Usd.Stage) -> None:
-    """UsdLoadError naming the instancer when the stage has an instancer cycle (`instancer_cycle`)."""
-    found = instancer_cycle(stage)
+def require_no_cycle(stage: Usd.Stage, cache: StageCache | None = None) -> None:
+    """UsdLoadError naming the instancer when the stage has an instancer cycle (`instancer_cycle`; no time
+    code changes it, so a `usd_io.stage_cache.StageCache` looks once)."""
+    found = fact(cache, "instancer cycle", lambda: instancer_cycle(stage))
     if found:
         prim, chain = found
         raise UsdLoadError.at(prim, f"PointInstancer instances itself through its prototypes ({' -> '.join(chain)})")

@@ -59,7 +59,7 @@ from tracer.colour_science import import_colour
 from tracer.image import ImageError, read_image
 from usd_io.assets import asset_file
 from usd_io.report import Report, UsdLoadError
-from usd_io.stage_cache import StageCache
+from usd_io.stage_cache import StageCache, reuse
 from usd_io.values import finite_number
 from usd_io.xforms import Transforms
 
@@ -76,80 +76,93 @@ _UNIFORM_SCALE_TOLERANCE = 1e-6
 
 def add_lights(prims, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
                fade_distance: float, report: Report, stage_cache: StageCache | None = None) -> None:
-    """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder; `stage_cache` (a
-    `usd_io.stage_cache.StageCache`) keeps a dome's texture from frame to frame."""
+    """Add the supported lights among `prims` (prims with UsdLux.LightAPI) to the builder. With a
+    `usd_io.stage_cache.StageCache`, a light that cannot change with time (nothing under it might vary,
+    its transform cannot, and it is not a dome with a texture file) is read once for the batch; a dome's
+    texture file is read once per version of the file."""
     dome = None
     for prim in prims:
         path = str(prim.GetPath())
-        supported = (prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight) or prim.IsA(UsdLux.RectLight)
-                     or prim.IsA(UsdLux.DiskLight) or _is_dome(prim))
-        if supported:
+        if _is_dome(prim) and dome is not None:
             _warn_unsupported_inputs(prim, time, report)
-        else:
-            report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+            report.warn(f"{path}: a second DomeLight (the scene already has {dome}): only one dome "
+                        "is supported, skipped")
             continue
-        if _is_dome(prim):
-            if dome is not None:
-                report.warn(f"{path}: a second DomeLight (the scene already has {dome}): only one dome "
-                            "is supported, skipped")
-                continue
-            dome = path
-            add_dome(prim, time, transforms, builder, report, stage_cache)
-            continue
-        world = transforms.world(prim)
-        normalize = bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time))
-        common = dict(normalize=normalize, fade_distance=fade_distance, name=path)
-        if prim.IsA(UsdLux.DistantLight):
-            direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
-            largest = float(np.abs(direction).max())
-            if not 0 < largest < math.inf:
-                report.note("DistantLight with a zero-scale (or overflowing) transform", path, noun="light",
-                            tail="skipped")
-                continue
-            direction = direction / largest   # unit length is the builder's job; this keeps its norm finite
-            angle = finite_number(prim, UsdLux.DistantLight(prim).GetAngleAttr(), time)
-            if angle < 0:
-                raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} is negative")
-            if angle >= 360:
-                raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} must be below 360 degrees")
-            builder.distant_light(direction, radiance(prim, time), angle=math.radians(angle), **common)
-            continue
-        frame = _light_frame(world)
-        if frame is None:
-            report.note(f"{prim.GetTypeName()} with a zero-scale (or overflowing) transform", path, noun="light",
+        dome = path if _is_dome(prim) else dome
+        calls, reads_file = reuse(stage_cache, ("light", path), prim, report,
+                                  lambda recording: _light_calls(prim, time, transforms, recording, stage_cache),
+                                  keep=lambda result: not result[1] and stage_cache.transform_fixed(prim))
+        for call in calls:
+            call(builder, fade_distance)
+
+
+def _light_calls(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, report: Report,
+                 stage_cache: StageCache | None) -> tuple[list, bool]:
+    """The builder calls that add the light `prim` (none if it is skipped), each call(builder, fade
+    distance), and whether a texture file is read for it (a dome's)."""
+    path = str(prim.GetPath())
+    supported = (prim.IsA(UsdLux.SphereLight) or prim.IsA(UsdLux.DistantLight) or prim.IsA(UsdLux.RectLight)
+                 or prim.IsA(UsdLux.DiskLight) or _is_dome(prim))
+    if not supported:
+        report.note(f"{_light_type(prim)} lights are not supported yet", path, noun="light", tail="skipped")
+        return [], False
+    _warn_unsupported_inputs(prim, time, report)
+    if _is_dome(prim):
+        return dome_calls(prim, time, transforms, report, stage_cache)
+    world = transforms.world(prim)
+    common = dict(normalize=bool(UsdLux.LightAPI(prim).GetNormalizeAttr().Get(time)), name=path)
+
+    def call(method: str, *args, **kw):
+        return lambda builder, fade: getattr(builder, method)(*args, fade_distance=fade, **kw, **common)
+    if prim.IsA(UsdLux.DistantLight):
+        direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+        largest = float(np.abs(direction).max())
+        if not 0 < largest < math.inf:
+            report.note("DistantLight with a zero-scale (or overflowing) transform", path, noun="light",
                         tail="skipped")
-            continue
-        (u, su), (v, sv), (_, sz) = frame
-        emit = -np.cross(u, v)
-        shaping = _shaping(prim, time, report)
-        if prim.IsA(UsdLux.SphereLight):
-            scale = _uniform_scale(world, path, report)
-            radius = finite_number(prim, UsdLux.SphereLight(prim).GetRadiusAttr(), time)
-            if radius < 0:
-                raise UsdLoadError.at(prim, f"SphereLight inputs:radius {radius} is negative")
-            treat = bool(UsdLux.SphereLight(prim).GetTreatAsPointAttr().Get(time))
-            builder.point_light(world[:3, 3], radiance(prim, time), radius=radius * scale, direction=emit,
-                                treat_as_point=treat, **shaping, **common)
-        elif prim.IsA(UsdLux.RectLight):
-            rect = UsdLux.RectLight(prim)
-            width = finite_number(prim, rect.GetWidthAttr(), time)
-            height = finite_number(prim, rect.GetHeightAttr(), time)
-            if not (width > 0 and height > 0):
-                raise UsdLoadError.at(prim, f"RectLight size inputs:width {width} x inputs:height {height} "
-                                            "must be positive")
-            if rect.GetTextureFileAttr().HasAuthoredValue():
-                report.note("RectLight inputs:texture:file is not supported (ignored)", path, noun="light")
-            builder.rect_light(world[:3, 3], width * su, height * sv, radiance(prim, time), u_axis=u, v_axis=v,
-                               **shaping, **common)
-        else:
-            radius = finite_number(prim, UsdLux.DiskLight(prim).GetRadiusAttr(), time)
-            if not radius > 0:
-                raise UsdLoadError.at(prim, f"DiskLight inputs:radius {radius} must be positive")
-            if abs(su - sv) > _UNIFORM_SCALE_TOLERANCE * max(su, sv):
-                report.note("DiskLight under a non-uniform X/Y scale: radius scaled by their geometric mean",
-                            path, noun="light")
-            builder.disk_light(world[:3, 3], radius * math.sqrt(su * sv), radiance(prim, time), u_axis=u,
-                               v_axis=v, **shaping, **common)
+            return [], False
+        direction = direction / largest   # unit length is the builder's job; this keeps its norm finite
+        angle = finite_number(prim, UsdLux.DistantLight(prim).GetAngleAttr(), time)
+        if angle < 0:
+            raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} is negative")
+        if angle >= 360:
+            raise UsdLoadError.at(prim, f"DistantLight inputs:angle {angle} must be below 360 degrees")
+        return [call("distant_light", direction, radiance(prim, time), angle=math.radians(angle))], False
+    frame = _light_frame(world)
+    if frame is None:
+        report.note(f"{prim.GetTypeName()} with a zero-scale (or overflowing) transform", path, noun="light",
+                    tail="skipped")
+        return [], False
+    (u, su), (v, sv), (_, sz) = frame
+    emit = -np.cross(u, v)
+    shaping = _shaping(prim, time, report)
+    if prim.IsA(UsdLux.SphereLight):
+        scale = _uniform_scale(world, path, report)
+        radius = finite_number(prim, UsdLux.SphereLight(prim).GetRadiusAttr(), time)
+        if radius < 0:
+            raise UsdLoadError.at(prim, f"SphereLight inputs:radius {radius} is negative")
+        treat = bool(UsdLux.SphereLight(prim).GetTreatAsPointAttr().Get(time))
+        return [call("point_light", world[:3, 3], radiance(prim, time), radius=radius * scale, direction=emit,
+                     treat_as_point=treat, **shaping)], False
+    if prim.IsA(UsdLux.RectLight):
+        rect = UsdLux.RectLight(prim)
+        width = finite_number(prim, rect.GetWidthAttr(), time)
+        height = finite_number(prim, rect.GetHeightAttr(), time)
+        if not (width > 0 and height > 0):
+            raise UsdLoadError.at(prim, f"RectLight size inputs:width {width} x inputs:height {height} "
+                                        "must be positive")
+        if rect.GetTextureFileAttr().HasAuthoredValue():
+            report.note("RectLight inputs:texture:file is not supported (ignored)", path, noun="light")
+        return [call("rect_light", world[:3, 3], width * su, height * sv, radiance(prim, time), u_axis=u,
+                     v_axis=v, **shaping)], False
+    radius = finite_number(prim, UsdLux.DiskLight(prim).GetRadiusAttr(), time)
+    if not radius > 0:
+        raise UsdLoadError.at(prim, f"DiskLight inputs:radius {radius} must be positive")
+    if abs(su - sv) > _UNIFORM_SCALE_TOLERANCE * max(su, sv):
+        report.note("DiskLight under a non-uniform X/Y scale: radius scaled by their geometric mean",
+                    path, noun="light")
+    return [call("disk_light", world[:3, 3], radius * math.sqrt(su * sv), radiance(prim, time), u_axis=u,
+                 v_axis=v, **shaping)], False
 
 
 def _is_dome(prim: Usd.Prim) -> bool:
@@ -174,24 +187,27 @@ def dome_rotation(prim: Usd.Prim, transforms: Transforms) -> np.ndarray:
     return rotation @ (POLE_Z if pole == "Z" else np.eye(3))
 
 
-def add_dome(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, builder: SceneBuilder,
-             report: Report, stage_cache: StageCache | None = None) -> None:
-    """The DomeLight `prim` as the scene's environment (see the module docstring)."""
+def dome_calls(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, report: Report,
+               stage_cache: StageCache | None = None) -> tuple[list, bool]:
+    """The DomeLight `prim`'s builder call (the environment; call(builder, fade), fade unused) and
+    whether it reads a texture file."""
     path = str(prim.GetPath())
     schema = UsdLux.DomeLight_1(prim) if prim.IsA(UsdLux.DomeLight_1) else UsdLux.DomeLight(prim)
-    texture, shown = _dome_texture(prim, schema, time, report, stage_cache)
+    file = asset_file(schema.GetTextureFileAttr(), time)
+    texture, shown = _dome_texture(prim, schema, file, time, report, stage_cache)
     if prim.GetRelationship("portals") and prim.GetRelationship("portals").GetTargets():
         report.note("DomeLight portals are not supported (ignored)", path, noun="light")
-    builder.environment(radiance(prim, time), texture=texture, texture_path=shown,
-                        rotation=dome_rotation(prim, transforms), name=path)
+    light, rotation = radiance(prim, time), dome_rotation(prim, transforms)
+    return [lambda builder, fade: builder.environment(light, texture=texture, texture_path=shown,
+                                                      rotation=rotation, name=path)], bool(file)
 
 
-def _dome_texture(prim: Usd.Prim, schema, time: Usd.TimeCode, report: Report,
+def _dome_texture(prim: Usd.Prim, schema, file: str, time: Usd.TimeCode, report: Report,
                   stage_cache: StageCache | None = None):
-    """(pixels (H,W,3) or None, the file's path for messages), warning about what cannot be used; the
-    file is read once per version with a `stage_cache`."""
+    """(pixels (H,W,3) or None, the file's path for messages) of the dome's texture `file` (its resolved
+    inputs:texture:file, "" for none), warning about what cannot be used; the file is read once per
+    version with a `stage_cache`."""
     path = str(prim.GetPath())
-    file = asset_file(schema.GetTextureFileAttr(), time)
     if not file:
         return None, ""
     fmt = str(schema.GetTextureFormatAttr().Get(time))

@@ -42,7 +42,7 @@ from tracer import scene as S
 from tracer.builder import SceneBuilder
 from usd_io import materialx, valuetypes
 from usd_io.report import Report, UsdLoadError
-from usd_io.stage_cache import StageCache, reuse
+from usd_io.stage_cache import StageCache, fact, reuse
 from usd_io.textures import TextureReader
 from usd_io.values import describe, same_kind
 
@@ -56,6 +56,12 @@ DEFAULT_NAME = "<default>"
 DISPLAY_KINDS = {"displayColor": valuetypes.COLORS, "displayOpacity": valuetypes.SCALARS}
 #: The custom attribute that carries a material's dispersion (docs/usd_mapping.md).
 DISPERSION_ATTR = "whitted:dispersion"
+
+
+def _face_subsets(prim: Usd.Prim) -> list:
+    """The prim's GeomSubsets of family materialBind whose elements are faces (elementType is uniform)."""
+    return [subset for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
+            if subset.GetElementTypeAttr().Get() == UsdGeom.Tokens.face]
 
 
 @cache
@@ -89,7 +95,9 @@ class MaterialTable:
 
     def for_prim(self, prim: Usd.Prim) -> int:
         """The row of the material bound to `prim`, or of its display colour, or `<default>`."""
-        material, rel = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.full)
+        # bindings are relationships and collections: no time code changes them
+        material, rel = fact(self._cache, ("binding", str(prim.GetPath())), lambda: UsdShade.MaterialBindingAPI(
+            prim).ComputeBoundMaterial(UsdShade.Tokens.full))
         look = self._look(material, rel, prim)
         if look is not None:
             return self._mtlx(look)
@@ -98,9 +106,7 @@ class MaterialTable:
     def for_faces(self, prim: Usd.Prim, face_count: int) -> np.ndarray:
         """(F,) material rows per face of a mesh: GeomSubset bindings over the prim's own."""
         rows = np.full(face_count, self.for_prim(prim), dtype=np.int32)
-        for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
-            if subset.GetElementTypeAttr().Get() != UsdGeom.Tokens.face:
-                continue
+        for subset in fact(self._cache, ("face subsets", str(prim.GetPath())), lambda: _face_subsets(prim)):
             faces = np.asarray(subset.GetIndicesAttr().Get(self._time) or [], dtype=np.int64)
             inside = (faces >= 0) & (faces < face_count)
             if not np.all(inside):

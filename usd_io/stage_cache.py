@@ -11,18 +11,28 @@ same Scene, array for array, as the frame converted on its own:
 - the triangles of a Mesh or Plane whose prim and subsets are static in the same sense, per primvar
   of texture coordinates, subdivision level and corner colours (`usd_io.emit`; where it is drawn,
   its transforms and materials are read each frame);
+- the local-to-world transform of a prim whose transform, and every ancestor's up to the nearest
+  `!resetXformStack!`, cannot vary (`UsdGeom.Xformable.TransformMightBeTimeVarying`);
+- a light (not a textured dome) and a camera that are static in the first sense and whose
+  transforms are (`usd_io.lights`, `usd_io.camera`), and the walk of the stage when no visibility
+  it reads might vary (`usd_io.traverse`);
+- facts no time code changes (`fact`): material bindings and GeomSubsets, the stage's cameras,
+  whether its PointInstancers instance themselves;
 - decoded texture files and dome light images, by path, colour space and the file's size and
   modification time.
 
 A result reused brings the warnings met computing it (`usd_io.report.Recording`). Anything else
-(transforms, lights, the camera, textured materials, bounds) is read again each frame.
+(animated transforms, lights and cameras, textured materials, bounds) is read again each frame.
+"Might vary" speaks of numeric time codes: an attribute with one time sample and a different
+default value is constant over them but not at Default, so a conversion at Default uses no cache
+(`usd_io.convert`).
 """
 
 from __future__ import annotations
 
 import os
 
-from pxr import Usd
+from pxr import Usd, UsdGeom
 
 from usd_io.report import Recording, replay
 
@@ -34,6 +44,9 @@ class StageCache:
         self.stage = stage
         self.results: dict = {}   # key -> (the report calls met computing it, the result) of a static prim
         self._static: dict[str, bool] = {}
+        self._fixed: dict[str, bool] = {}   # prim path -> whether its local-to-world transform cannot vary
+        self.worlds: dict = {}      # prim path -> the local-to-world matrix of a prim whose transform is fixed
+        self.facts: dict = {}       # key -> a fact of the stage that no time code changes
         self.files: dict = {}       # (key, file, version) -> (the report calls met reading it, the result)
 
     def is_static(self, prim: Usd.Prim) -> bool:
@@ -43,6 +56,34 @@ class StageCache:
         if path not in self._static:
             self._static[path] = static_subtree(prim)
         return self._static[path]
+
+    def transform_fixed(self, prim: Usd.Prim) -> bool:
+        """Whether `prim`'s local-to-world transform cannot change with time: no Xformable from `prim` up
+        to the root, or to the nearest prim that resets the transform stack, has a transform that might
+        vary (`TransformMightBeTimeVarying`). Checked once per prim."""
+        chain, fixed = [], True
+        while prim and not prim.IsPseudoRoot():
+            path = str(prim.GetPath())
+            if path in self._fixed:
+                fixed = self._fixed[path]
+                break
+            chain.append(path)
+            xformable = UsdGeom.Xformable(prim)
+            if xformable and xformable.TransformMightBeTimeVarying():
+                fixed = False
+                break
+            if xformable and xformable.GetResetXformStack():
+                break   # nothing above it counts
+            prim = prim.GetParent()
+        for path in chain:   # each one's transform includes the one that decided
+            self._fixed[path] = fixed
+        return fixed
+
+    def fact(self, key, compute):
+        """`compute()` once per `key`: for what no time code changes (bindings, the stage's cameras)."""
+        if key not in self.facts:
+            self.facts[key] = compute()
+        return self.facts[key]
 
     def reuse(self, key, prim: Usd.Prim, report, make, keep=lambda result: True):
         """`make(report)`, computed once while `prim` is static (`is_static`) and `keep(result)`; a
@@ -90,3 +131,8 @@ def static_subtree(prim: Usd.Prim) -> bool:
 def reuse(cache: StageCache | None, key, prim: Usd.Prim, report, make, keep=lambda result: True):
     """`cache.reuse(...)`, or simply `make(report)` without a cache."""
     return make(report) if cache is None else cache.reuse(key, prim, report, make, keep)
+
+
+def fact(cache: StageCache | None, key, compute):
+    """`cache.fact(key, compute)`, or simply `compute()` without a cache."""
+    return compute() if cache is None else cache.fact(key, compute)

@@ -14,6 +14,10 @@ Rules, the ones a batch renderer must honour (docs/usd_mapping.md):
   through the instancer only;
 - a prim of a geometric type that is not supported is skipped, with one warning
   per type listing the prims.
+
+Only visibility depends on the time code (purpose is uniform, the prims and their types are
+not time-varying), so with a `usd_io.stage_cache.StageCache` a walk none of whose visibility
+attributes might vary over time is made once for the batch.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ from dataclasses import dataclass, field
 
 from pxr import Usd, UsdGeom, UsdLux
 
-from usd_io.report import Report
+from usd_io.report import Recording, Report, replay
+from usd_io.stage_cache import StageCache
 
 # The gprim types `usd_io.geometry` converts.
 SUPPORTED_GPRIMS = frozenset({"Sphere", "Cube", "Cylinder", "Cylinder_1", "Cone", "Capsule", "Capsule_1",
@@ -44,10 +49,32 @@ class Found:
     lights: list = field(default_factory=list)      # prims with UsdLux.LightAPI
 
 
-def walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, *, prototype: bool = False) -> Found:
-    """Sort the drawable prims under `root` (inclusive); `prototype` for a PointInstancer prototype."""
+def walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, *, prototype: bool = False,
+         cache: StageCache | None = None) -> Found:
+    """Sort the drawable prims under `root` (inclusive); `prototype` for a PointInstancer prototype.
+    `cache`: a walk whose visibilities cannot vary is made once (its warnings come every time)."""
+    key = ("walk", str(root.GetPath()), prototype)
+    if cache is None or cache.facts.get(key) == "varies":
+        return _walk(root, time, report, prototype)[0]
+    if key not in cache.results:
+        recording = Recording(report)
+        found, varying = _walk(root, time, recording, prototype, check=True)
+        if varying:
+            cache.facts[key] = "varies"
+            return found
+        cache.results[key] = (recording.calls, found)
+    else:
+        replay(cache.results[key][0], report)
+    found = cache.results[key][1]
+    return Found(list(found.gprims), list(found.instancers), list(found.lights))
+
+
+def _walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, prototype: bool,
+          check: bool = False) -> tuple[Found, bool]:
+    """The walk, and (with `check`) whether a visibility it read might vary over time."""
     predicate = PROTOTYPE_PREDICATE if prototype else Usd.PrimDefaultPredicate
     found = Found()
+    varying = False
     it = iter(Usd.PrimRange(root, Usd.TraverseInstanceProxies(predicate)))
     for prim in it:
         type_name = str(prim.GetTypeName())
@@ -56,7 +83,9 @@ def walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, *, prototype: bool 
             if not _known_type(type_name):
                 report.note(f"unsupported prim type {type_name}", str(prim.GetPath()), tail="skipped")
             continue
-        if imageable.GetVisibilityAttr().Get(time) == UsdGeom.Tokens.invisible:
+        visibility = imageable.GetVisibilityAttr()
+        varying = varying or (check and visibility.ValueMightBeTimeVarying())
+        if visibility.Get(time) == UsdGeom.Tokens.invisible:
             it.PruneChildren()
             continue
         if prim.IsA(UsdGeom.PointInstancer):
@@ -71,7 +100,7 @@ def walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, *, prototype: bool 
             found.gprims.append(prim)
         elif prim.IsA(UsdGeom.Gprim):
             report.note(f"unsupported prim type {type_name}", str(prim.GetPath()), tail="skipped")
-    return found
+    return found, varying
 
 
 def _known_type(type_name: str) -> bool:

@@ -33,14 +33,26 @@ def invertible(m: np.ndarray) -> bool:
 
 
 class Transforms:
-    """Local-to-world transforms of prims, cached for one time code (`UsdGeom.XformCache`)."""
+    """Local-to-world transforms of prims, cached for one time code (`UsdGeom.XformCache`); with a
+    `usd_io.stage_cache.StageCache`, a transform that cannot vary is computed once for the batch."""
 
-    def __init__(self, time: Usd.TimeCode):
+    def __init__(self, time: Usd.TimeCode, stage_cache=None):
         self._cache = UsdGeom.XformCache(time)
+        self._stage_cache = stage_cache
 
     def world(self, prim: Usd.Prim) -> np.ndarray:
-        """The prim's local-to-world matrix (its own xformOps included, `!resetXformStack!` honoured)."""
-        return checked(prim, to_column(self._cache.GetLocalToWorldTransform(prim)), "transform")
+        """The prim's local-to-world matrix (its own xformOps included, `!resetXformStack!` honoured);
+        read-only when it is kept for the batch."""
+        fixed = self._stage_cache is not None and self._stage_cache.transform_fixed(prim)
+        if fixed:
+            m = self._stage_cache.worlds.get(str(prim.GetPath()))
+            if m is not None:
+                return m
+        m = checked(prim, to_column(self._cache.GetLocalToWorldTransform(prim)), "transform")
+        if fixed:
+            m.flags.writeable = False
+            self._stage_cache.worlds[str(prim.GetPath())] = m
+        return m
 
 
 def checked(prim: Usd.Prim, m: np.ndarray, what: str) -> np.ndarray:

@@ -1,6 +1,9 @@
 """A small stage in which a material input, a mesh's points, a light and the camera are animated, beside
 static materials (one textured, one with warnings), a material reading an animated input outside
-itself, a static mesh and a static subdivision surface whose default level follows the camera; and `scene_differences`, which compares two converted Scenes array for array, bit for bit."""
+itself, a static mesh and a static subdivision surface whose default level follows the camera; a rig in
+which shapes, lights and a camera move only through an animated ancestor, beside a subtree that resets
+the transform stack under it, a static one and a prim whose visibility is animated; and
+`scene_differences`, which compares two converted Scenes array for array, bit for bit."""
 
 from __future__ import annotations
 
@@ -135,14 +138,138 @@ def Camera "Camera"
 '''
 
 
+RIGGED = '''#usda 1.0
+(
+    upAxis = "Y"
+    metersPerUnit = 1
+    startTimeCode = 1
+    endTimeCode = 3
+)
+def Xform "Rig"
+{
+    float xformOp:rotateY.timeSamples = {1: 0, 3: 90}
+    uniform token[] xformOpOrder = ["xformOp:rotateY"]
+    def Xform "Arm"
+    {
+        double3 xformOp:translate = (2, 0, 0)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+        def Sphere "Ball"
+        {
+            double radius = 0.5
+        }
+        def SphereLight "Lamp"
+        {
+            float inputs:intensity = 30
+            float inputs:radius = 0.1
+            double3 xformOp:translate = (0, 2, 0)
+            uniform token[] xformOpOrder = ["xformOp:translate"]
+        }
+        def RectLight "Panel"
+        {
+            float inputs:width = 0.5
+            float inputs:height = 0.25
+            float inputs:intensity = 4
+            double3 xformOp:translate = (0, 3, 0)
+            float xformOp:rotateX = -90
+            uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:rotateX"]
+        }
+        def Camera "Cam"
+        {
+            double3 xformOp:translate = (0, 1, 6)
+            uniform token[] xformOpOrder = ["xformOp:translate"]
+        }
+    }
+    def Xform "Anchor"
+    {
+        double3 xformOp:translate = (0, 3, 0)
+        uniform token[] xformOpOrder = ["!resetXformStack!", "xformOp:translate"]
+        def Sphere "Pinned"
+        {
+            double radius = 0.3
+        }
+        def DistantLight "Sun"
+        {
+            float inputs:intensity = 1.5
+            float xformOp:rotateX = -50
+            uniform token[] xformOpOrder = ["xformOp:rotateX"]
+        }
+    }
+}
+def Xform "Still"
+{
+    double3 xformOp:translate = (0, 0, -3)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+    def Cube "Box"
+    {
+        double size = 1
+    }
+    def DiskLight "Disk"
+    {
+        float inputs:radius = 0.5
+        float inputs:intensity = 5
+        float inputs:diffuse = 0.5
+        double3 xformOp:translate = (0, 2, 0)
+        float xformOp:rotateX = -90
+        uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:rotateX"]
+    }
+    def Camera "StillCam"
+    {
+        float fStop = -1
+        double3 xformOp:translate = (0, 1, 11)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+}
+def DomeLight "Sky"
+{
+    float inputs:intensity = 0.3
+}
+def Sphere "Blink"
+{
+    double radius = 0.2
+    token visibility.timeSamples = {1: "inherited", 2: "invisible", 3: "inherited"}
+}
+'''
+
+# One time sample and a different default: constant over the time codes, not at Default.
+ONE_SAMPLE = '''#usda 1.0
+(
+    upAxis = "Y"
+)
+def Sphere "Ball"
+{
+    double3 xformOp:translate = (0, 0, 0)
+    double3 xformOp:translate.timeSamples = {2: (1, 0, 0)}
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+def SphereLight "Lamp"
+{
+    float inputs:intensity = 10
+    float inputs:intensity.timeSamples = {2: 20}
+    double3 xformOp:translate = (0, 4, 4)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+def Camera "Camera"
+{
+    double3 xformOp:translate = (0, 1, 9)
+    double3 xformOp:translate.timeSamples = {2: (0, 2, 9)}
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+'''
+
+
+def write_stage(directory, name: str, text: str):
+    """Write `text` as `name` in `directory`; the stage's path."""
+    path = directory / name
+    path.write_text(text)
+    return path
+
+
 def write_animated(directory) -> object:
     """Write the animated stage and its texture into `directory`; the stage's path."""
     ramp = np.zeros((4, 4, 3), dtype=np.uint8)
     ramp[..., 0] = np.arange(16, dtype=np.uint8).reshape(4, 4) * 16
     write_display(directory / "tex.png", ramp)
-    path = directory / "animated.usda"
-    path.write_text(ANIMATED)
-    return path
+    return write_stage(directory, "animated.usda", ANIMATED)
 
 
 def scene_differences(a, b, where: str = "scene") -> list[str]:

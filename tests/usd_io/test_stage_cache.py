@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from animated_stage import scene_differences, write_animated
+from animated_stage import ONE_SAMPLE, RIGGED, scene_differences, write_animated, write_stage
 
 from tracer.image import write_display
 from usd_io import load_scene
@@ -17,16 +17,21 @@ from usd_io.stage_cache import StageCache
 ORBIT = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "anim_orbit.usda"
 
 
-def alone(path, frame):
+def alone(path, frame, **kw):
     """The frame converted on its own: a fresh stage, no cache."""
-    return load_scene(path, frame=frame, stage=open_stage(path, Report()))
+    return load_scene(path, frame=frame, stage=open_stage(path, Report()), **kw)
 
 
-def batch(path, frames):
+def batch(path, frames, **kw):
     """The frames converted one after another from one open stage with one cache, and the cache."""
     stage = open_stage(path, Report())
     cache = StageCache(stage)
-    return [load_scene(path, frame=f, stage=stage, cache=cache) for f in frames], cache
+    return [load_scene(path, frame=f, stage=stage, cache=cache, **kw) for f in frames], cache
+
+
+def cached(cache, kind):
+    """The paths of the prims whose `kind` ("light", "camera", "walk") the cache keeps."""
+    return {key[1] for key in cache.results if key[0] == kind}
 
 
 def assert_same(batched, single):
@@ -123,3 +128,59 @@ def DomeLight "Sky"
         assert_same(conv, alone(path, f))
         assert any("NaN or infinite texels" in w for w in conv.warnings)
     assert sorted(key[0] for key in cache.files) == [("dome", "/Sky"), ("texture", "auto")]   # one read each
+
+
+def test_what_moves_through_an_ancestor_is_read_every_frame(tmp_path):
+    """Shapes, lights and a camera whose own attributes are static but whose parent is animated are
+    converted again each frame; under a prim that resets the transform stack, and in a static subtree,
+    they are kept. Every frame equals a fresh conversion, through either camera."""
+    path = write_stage(tmp_path, "rigged.usda", RIGGED)
+    frames = [1, 2, 3, 2]
+    for camera in ("/Rig/Arm/Cam", "/Still/StillCam"):
+        converted, cache = batch(path, frames, camera=camera)
+        for f, conv in zip(frames, converted):
+            assert_same(conv, alone(path, f, camera=camera))
+        assert cached(cache, "light") == {"/Rig/Anchor/Sun", "/Still/Disk", "/Sky"}
+        assert cached(cache, "camera") == ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
+        assert set(cache.worlds) == {"/Rig/Anchor/Pinned", "/Rig/Anchor/Sun", "/Still/Box", "/Still/Disk",
+                                     "/Sky", "/Blink"} | ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
+    assert "light inputs:diffuse is not supported (ignored): /Still/Disk (1 light)" in converted[-1].warnings
+    assert any("negative camera fStop" in w for w in converted[-1].warnings)
+
+
+def test_the_rig_does_move_between_frames(tmp_path):
+    """What the test above compares really changes, so a cache that kept it would fail there; what it
+    keeps does not."""
+    path = write_stage(tmp_path, "rigged.usda", RIGGED)
+    (first, last), _ = batch(path, [1, 3], camera="/Rig/Arm/Cam")
+    a, b = first.scene, last.scene
+    ball, pinned = a.shapes.names.index("/Rig/Arm/Ball"), a.shapes.names.index("/Rig/Anchor/Pinned")
+    assert not np.array_equal(a.shapes.xform[ball], b.shapes.xform[ball])
+    assert np.array_equal(a.shapes.xform[pinned], b.shapes.xform[pinned])
+    for light in ("/Rig/Arm/Lamp", "/Rig/Arm/Panel"):
+        k = a.lights.names.index(light)
+        assert not np.array_equal(a.lights.position[k], b.lights.position[k])
+    k = a.lights.names.index("/Rig/Arm/Panel")
+    assert not np.array_equal(a.lights.u_axis[k], b.lights.u_axis[k])
+    assert not np.array_equal(a.camera.eye, b.camera.eye)
+    assert not np.array_equal(a.camera.forward, b.camera.forward)
+
+
+def test_a_walk_with_animated_visibility_is_made_every_frame(tmp_path):
+    path = write_stage(tmp_path, "rigged.usda", RIGGED)
+    converted, cache = batch(path, [1, 2, 3])
+    assert ["/Blink" in conv.scene.shapes.names for conv in converted] == [True, False, True]
+    assert cached(cache, "walk") == set()
+    _, cache = batch(write_animated(tmp_path), [1, 2])
+    assert cached(cache, "walk") == {"/"}
+
+
+def test_a_conversion_at_default_uses_no_cache(tmp_path):
+    """One time sample beside a different default value is constant over the time codes (so the frames
+    keep it) but not at Default: converted there, after frames and before them, it is fresh."""
+    path = write_stage(tmp_path, "one_sample.usda", ONE_SAMPLE)
+    converted, cache = batch(path, [2, None, 3, None])
+    for f, conv in zip([2, None, 3, None], converted):
+        assert_same(conv, alone(path, f))
+    assert converted[0].scene.lights.radiance[0][0] == 20 and converted[1].scene.lights.radiance[0][0] == 10
+    assert cached(cache, "light") == {"/Lamp"} and set(cache.worlds) >= {"/Ball", "/Lamp", "/Camera"}
