@@ -72,7 +72,8 @@ class GeometryEmitter:
                 if self._drawable(xform, path):
                     self._builder.instance(prototype, xform, prefix + path)
             return
-        shape = geometry.analytic(prim, self._time, self._report)
+        shape = reuse(self._cache, ("shape", path), prim, self._report,
+                      lambda report: geometry.analytic(prim, self._time, report))
         if shape is None:
             return
         material = self._materials.for_prim(prim)
@@ -89,7 +90,9 @@ class GeometryEmitter:
         A subdivision surface's level is chosen for the copies at `worlds` (n,4,4) it is first drawn with.
         """
         source = str(prim.GetPrimInPrototype().GetPath() if prim.IsInstanceProxy() else prim.GetPath())
-        rows = self._materials.for_faces(prim, geometry.face_count(prim, self._time))
+        faces = reuse(self._cache, ("face count", str(prim.GetPath())), prim, self._report,
+                      lambda report: geometry.face_count(prim, self._time))
+        rows = self._materials.for_faces(prim, faces)
         uv_names = sorted({n for n in (self._materials.uv_name(int(r)) for r in np.unique(rows)) if n})
         uv_name = uv_names[0] if uv_names else "st"
         if len(uv_names) > 1:

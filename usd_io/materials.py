@@ -107,13 +107,18 @@ class MaterialTable:
         """(F,) material rows per face of a mesh: GeomSubset bindings over the prim's own."""
         rows = np.full(face_count, self.for_prim(prim), dtype=np.int32)
         for subset in fact(self._cache, ("face subsets", str(prim.GetPath())), lambda: _face_subsets(prim)):
-            faces = np.asarray(subset.GetIndicesAttr().Get(self._time) or [], dtype=np.int64)
-            inside = (faces >= 0) & (faces < face_count)
-            if not np.all(inside):
-                self._report.note("GeomSubset indices out of range (ignored)", str(subset.GetPath()),
-                                  noun="subset")
-            rows[faces[inside]] = self.for_prim(subset.GetPrim())
+            faces = reuse(self._cache, ("subset faces", str(subset.GetPath()), face_count), subset.GetPrim(),
+                          self._report, lambda report: self._subset_faces(subset, face_count, report))
+            rows[faces] = self.for_prim(subset.GetPrim())
         return rows
+
+    def _subset_faces(self, subset: UsdGeom.Subset, face_count: int, report) -> np.ndarray:
+        """The subset's face indices below `face_count` (the others warned and ignored)."""
+        faces = np.asarray(subset.GetIndicesAttr().Get(self._time) or [], dtype=np.int64)
+        inside = (faces >= 0) & (faces < face_count)
+        if not np.all(inside):
+            report.note("GeomSubset indices out of range (ignored)", str(subset.GetPath()), noun="subset")
+        return faces[inside]
 
     # -- MaterialX ----------------------------------------------------------
     def _look(self, material: UsdShade.Material, rel: Usd.Relationship, prim: Usd.Prim):

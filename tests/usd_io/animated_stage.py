@@ -223,6 +223,51 @@ def DomeLight "Sky"
 {
     float inputs:intensity = 0.3
 }
+def Scope "Looks"
+{
+    def Material "Red"
+    {
+        token outputs:surface.connect = </Looks/Red/Surface.outputs:surface>
+        def Shader "Surface"
+        {
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor = (0.8, 0.1, 0.1)
+            token outputs:surface
+        }
+    }
+    def Material "Blue"
+    {
+        token outputs:surface.connect = </Looks/Blue/Surface.outputs:surface>
+        def Shader "Surface"
+        {
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor = (0.1, 0.1, 0.8)
+            token outputs:surface
+        }
+    }
+}
+def Mesh "Tiles" (prepend apiSchemas = ["MaterialBindingAPI"])
+{
+    rel material:binding = </Looks/Red>
+    uniform token subdivisionScheme = "none"
+    int[] faceVertexCounts = [4, 4]
+    int[] faceVertexIndices = [0, 1, 4, 3, 1, 2, 5, 4]
+    point3f[] points = [(-2, -1, -2), (0, -1, -2), (2, -1, -2), (-2, -1, 0), (0, -1, 0), (2, -1, 0)]
+    def GeomSubset "Moving" (prepend apiSchemas = ["MaterialBindingAPI"])
+    {
+        uniform token elementType = "face"
+        uniform token familyName = "materialBind"
+        int[] indices.timeSamples = {1: [0], 3: [1, 7]}
+        rel material:binding = </Looks/Blue>
+    }
+    def GeomSubset "Fixed" (prepend apiSchemas = ["MaterialBindingAPI"])
+    {
+        uniform token elementType = "face"
+        uniform token familyName = "materialBind"
+        int[] indices = [1, 9]
+        rel material:binding = </Looks/Red>
+    }
+}
 def Sphere "Blink"
 {
     double radius = 0.2

@@ -143,8 +143,10 @@ def test_what_moves_through_an_ancestor_is_read_every_frame(tmp_path):
         assert cached(cache, "light") == {"/Rig/Anchor/Sun", "/Still/Disk", "/Sky"}
         assert cached(cache, "camera") == ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
         assert set(cache.worlds) == {"/Rig/Anchor/Pinned", "/Rig/Anchor/Sun", "/Still/Box", "/Still/Disk",
-                                     "/Sky", "/Blink"} | ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
+                                     "/Sky", "/Blink", "/Tiles"} | ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
     assert "light inputs:diffuse is not supported (ignored): /Still/Disk (1 light)" in converted[-1].warnings
+    assert "GeomSubset indices out of range (ignored): /Tiles/Fixed (1 subset)" in converted[-1].warnings
+    assert {key[1] for key in cache.results if key[0] == "subset faces"} == {"/Tiles/Fixed"}
     assert any("negative camera fStop" in w for w in converted[-1].warnings)
 
 
@@ -164,6 +166,9 @@ def test_the_rig_does_move_between_frames(tmp_path):
     assert not np.array_equal(a.lights.u_axis[k], b.lights.u_axis[k])
     assert not np.array_equal(a.camera.eye, b.camera.eye)
     assert not np.array_equal(a.camera.forward, b.camera.forward)
+    tiles = a.meshes.prototypes[a.meshes.prototype[a.meshes.names.index("/Tiles")]]
+    moved = b.meshes.prototypes[b.meshes.prototype[b.meshes.names.index("/Tiles")]]
+    assert not np.array_equal(tiles.material, moved.material)   # the subset's animated indices
 
 
 def test_a_walk_with_animated_visibility_is_made_every_frame(tmp_path):
