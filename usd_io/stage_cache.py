@@ -10,7 +10,8 @@ same Scene, array for array, as the frame converted on its own:
   relationships, which have no time samples;
 - the triangles of a Mesh or Plane whose prim and subsets are static in the same sense, per primvar
   of texture coordinates, subdivision level and corner colours (`usd_io.emit`; where it is drawn,
-  its transforms and materials are read each frame);
+  its transforms and materials are read each frame); likewise a mesh's face count, a GeomSubset's
+  faces and an analytic shape's size;
 - the local-to-world transform of a prim whose transform, and every ancestor's up to the nearest
   `!resetXformStack!`, cannot vary (`UsdGeom.Xformable.TransformMightBeTimeVarying`);
 - a light (not a textured dome) and a camera that are static in the first sense and whose
