@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import queue
 import threading
 import time
 from collections import namedtuple
@@ -124,6 +122,7 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
     began = time.perf_counter()
 
     def work(worker):
+        _name_os_thread(b"whitted-tiles")
         try:
             while (span := take()) is not None:
                 start, cpu = time.perf_counter(), time.thread_time()
@@ -143,75 +142,26 @@ def run_kernel(R, media, fx, width: int, height: int, n_sub: int, depth: int, ro
                 state["error"] = exc
             stop[0] = 1
 
-    finished = WORKERS.start(work, threads)
+    workers = [threading.Thread(target=work, args=(k,), daemon=True, name=f"whitted-tiles-{k}") for k in range(threads)]
+    for t in workers:
+        t.start()
     try:
-        while not finished.wait(WATCH_SECONDS):
+        while any(t.is_alive() for t in workers):
+            for t in workers:
+                t.join(WATCH_SECONDS)
             if cancelled is not None and not stop[0] and cancelled():
                 stop[0] = 1
     except BaseException:
         stop[0] = 1
         raise
     finally:
-        finished.wait()
+        for t in workers:
+            t.join()
     if state["error"] is not None:
         raise state["error"]
     if stop[0]:
         raise Cancelled(f"render cancelled after {state['done']} of {n_tiles} tiles")
     return counters
-
-
-class Workers:
-    """The render's worker threads, started on first use and kept for the process's later frames:
-    starting two threads per frame cost 0.5-3 ms of the frame's wall time (each start waits until the
-    new thread has run, and a loaded machine schedules it late), while waking a waiting one does not wait.
-    A forked child starts its own (the parent's threads do not exist there)."""
-
-    def __init__(self):
-        self._lock = threading.Lock()
-        self._queues: list[queue.SimpleQueue] = []
-        self._pid = os.getpid()
-
-    def start(self, work, count: int) -> threading.Event:
-        """Run work(0) ... work(count - 1), each on a worker thread of its own; the Event is set once
-        every one has returned (work must not raise: run_kernel's keeps its exception)."""
-        finished, left = threading.Event(), [count]
-        lock = threading.Lock()
-
-        def task(k):
-            try:
-                work(k)
-            finally:
-                with lock:
-                    left[0] -= 1
-                    if left[0] == 0:
-                        finished.set()
-        for k, q in enumerate(self._queues_for(count)):
-            q.put((task, k))
-        return finished
-
-    def _queues_for(self, count: int) -> list[queue.SimpleQueue]:
-        """The queues of the first `count` workers, starting the ones missing."""
-        with self._lock:
-            if self._pid != os.getpid():
-                self._queues, self._pid = [], os.getpid()
-            while len(self._queues) < count:
-                q = queue.SimpleQueue()
-                threading.Thread(target=_serve, args=(q,), daemon=True,
-                                 name=f"whitted-tiles-{len(self._queues)}").start()
-                self._queues.append(q)
-            return self._queues[:count]
-
-
-def _serve(q: queue.SimpleQueue) -> None:
-    """A worker thread's life: run each task put on its queue."""
-    _name_os_thread(b"whitted-tiles")
-    while True:
-        task, k = q.get()
-        task(k)
-
-
-#: The process's render workers (`run_kernel`).
-WORKERS = Workers()
 
 
 def _name_os_thread(name: bytes) -> None:
