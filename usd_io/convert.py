@@ -97,7 +97,7 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     transforms = Transforms(time, cache)
     builder = SceneBuilder()
     found = walk(stage.GetPseudoRoot(), time, report, cache=cache)
-    frame_bounds = functools.cache(lambda: world_bounds(stage, time))   # once: the camera and the lights
+    frame_bounds = functools.cache(lambda: world_bounds(stage, time, cache))   # once: the camera and the lights
 
     @functools.cache
     def chosen_camera():   # first asked for by a subdivision surface's default level, else after the geometry
@@ -121,9 +121,15 @@ def _convert(stage: Usd.Stage, source: str, report: Report, settings: S.Settings
     return Conversion(scene, report.warnings(), scene.frame, camera_path)
 
 
-def world_bounds(stage: Usd.Stage, time: Usd.TimeCode) -> Gf.Range3d:
-    """The world-space bounding box of everything drawn (purposes default and render)."""
-    cache = UsdGeom.BBoxCache(time, list(DRAWN_PURPOSES))
+def world_bounds(stage: Usd.Stage, time: Usd.TimeCode, stage_cache: StageCache | None = None) -> Gf.Range3d:
+    """The world-space bounding box of everything drawn (purposes default and render). With a
+    `usd_io.stage_cache.StageCache`, one UsdGeom.BBoxCache serves the batch, moved from time to time
+    (`SetTime` keeps what USD found cannot vary, so only the varying prims are bounded again)."""
+    if stage_cache is None:
+        cache = UsdGeom.BBoxCache(time, list(DRAWN_PURPOSES))
+    else:
+        cache = stage_cache.fact("bounds", lambda: UsdGeom.BBoxCache(time, list(DRAWN_PURPOSES)))
+        cache.SetTime(time)
     bounds = _bound(cache, stage.GetPseudoRoot())
     finite = bounds.IsEmpty() or np.all(np.isfinite([*bounds.GetMin(), *bounds.GetMax()]))
     return bounds if finite else Gf.Range3d()  # a NaN transform somewhere not drawn: no usable bounds

@@ -18,7 +18,8 @@ same Scene, array for array, as the frame converted on its own:
   transforms are (`usd_io.lights`, `usd_io.camera`), and the walk of the stage when no visibility
   it reads might vary (`usd_io.traverse`);
 - facts no time code changes (`fact`): material bindings and GeomSubsets, the stage's cameras,
-  whether its PointInstancers instance themselves;
+  whether its PointInstancers instance themselves; and one UsdGeom.BBoxCache for the world bounds,
+  moved to each frame's time (`usd_io.convert.world_bounds`);
 - decoded texture files and dome light images, by path, colour space and the file's size and
   modification time.
 

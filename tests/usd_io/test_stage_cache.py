@@ -189,3 +189,19 @@ def test_a_conversion_at_default_uses_no_cache(tmp_path):
         assert_same(conv, alone(path, f))
     assert converted[0].scene.lights.radiance[0][0] == 20 and converted[1].scene.lights.radiance[0][0] == 10
     assert cached(cache, "light") == {"/Lamp"} and set(cache.worlds) >= {"/Ball", "/Lamp", "/Camera"}
+
+
+def test_the_batch_bounds_follow_the_moving_prims(tmp_path):
+    """One BBoxCache moved from frame to frame gives each frame's fresh bounds, which do change."""
+    from pxr import Usd
+
+    from usd_io.convert import world_bounds
+    path = write_stage(tmp_path, "rigged.usda", RIGGED)
+    stage = open_stage(path, Report())
+    cache = StageCache(stage)
+    seen = set()
+    for f in (1, 2, 3, 2, 1):
+        kept, fresh = world_bounds(stage, Usd.TimeCode(f), cache), world_bounds(stage, Usd.TimeCode(f))
+        assert (kept.GetMin(), kept.GetMax()) == (fresh.GetMin(), fresh.GetMax())
+        seen.add((tuple(kept.GetMin()), tuple(kept.GetMax())))
+    assert len(seen) == 3
