@@ -141,9 +141,10 @@ def test_what_moves_through_an_ancestor_is_read_every_frame(tmp_path):
         for f, conv in zip(frames, converted):
             assert_same(conv, alone(path, f, camera=camera))
         assert cached(cache, "light") == {"/Rig/Anchor/Sun", "/Still/Disk", "/Sky"}
-        assert cached(cache, "camera") == ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
+        still_camera = {"/Still/StillCam"} if camera == "/Still/StillCam" else set()
         assert set(cache.worlds) == {"/Rig/Anchor/Pinned", "/Rig/Anchor/Sun", "/Still/Box", "/Still/Disk",
-                                     "/Sky", "/Blink", "/Tiles"} | ({"/Still/StillCam"} if camera == "/Still/StillCam" else set())
+                                     "/Sky", "/Blink", "/Tiles"} | still_camera
+        assert cached(cache, "camera") == still_camera
     assert "light inputs:diffuse is not supported (ignored): /Still/Disk (1 light)" in converted[-1].warnings
     assert "GeomSubset indices out of range (ignored): /Tiles/Fixed (1 subset)" in converted[-1].warnings
     assert {key[1] for key in cache.results if key[0] == "subset faces"} == {"/Tiles/Fixed"}
