@@ -83,27 +83,39 @@ def choose_camera(stage: Usd.Stage, requested: str | None, time: Usd.TimeCode, t
         return camera, None
 
     def make(recording):
-        return usd_camera(prim, time, transforms, width, height, recording, conform, settings)
+        return usd_camera(prim, time, transforms, width, height, recording, conform, settings, cache)
     key = ("camera", str(prim.GetPath()), width, height, conform, str(settings.GetPath()) if settings else None)
-    return reuse(cache, key, prim, report, make, keep=lambda _: fixed_camera(prim, settings, cache)), \
-        str(prim.GetPath())
+    return reuse(cache, key, prim, report, make,
+                 keep=lambda _: cache.transform_fixed(prim) and fixed_settings(settings)), str(prim.GetPath())
 
 
-def fixed_camera(prim: Usd.Prim, settings: Usd.Prim | None, cache: StageCache) -> bool:
-    """Whether the camera `prim` converts the same at every time code, given that nothing under it might
-    vary (`StageCache.reuse` checks that): its transform cannot vary and neither can the RenderSettings'
-    disableDepthOfField."""
+def fixed_settings(settings: Usd.Prim | None) -> bool:
+    """Whether the RenderSettings' disableDepthOfField (the one input of a camera outside it) cannot vary."""
     dof = UsdRender.Settings(settings).GetDisableDepthOfFieldAttr() if settings is not None else None
-    return cache.transform_fixed(prim) and not (dof and dof.ValueMightBeTimeVarying())
+    return not (dof and dof.ValueMightBeTimeVarying())
 
 
 def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width: int, height: int,
-               report: Report, conform: str = CONFORM_POLICY, settings: Usd.Prim | None = None) -> S.Camera:
+               report: Report, conform: str = CONFORM_POLICY, settings: Usd.Prim | None = None,
+               cache: StageCache | None = None) -> S.Camera:
     """The scene camera for a UsdGeom.Camera prim, its window conformed to width x height; depth of field
-    off if the RenderSettings prim `settings` sets disableDepthOfField."""
-    cam = UsdGeom.Camera(prim)
+    off if the RenderSettings prim `settings` sets disableDepthOfField. With a `cache`, the lens of a
+    camera whose attributes other than its transform cannot vary is read once (`lens`)."""
     world = transforms.world(prim)
     rotation = _camera_rotation(prim, world, report)
+    key = ("lens", str(prim.GetPath()), width, height, conform, str(settings.GetPath()) if settings else None)
+    lens = reuse(cache, key, prim, report, lambda recording: _lens(prim, time, width, height, recording, conform,
+                                                                    settings),
+                 keep=lambda _: fixed_settings(settings), but_transform=True)
+    return S.Camera(eye=world[:3, 3], right=rotation[:, 0], up=rotation[:, 1], forward=-rotation[:, 2], **lens,
+                    name=str(prim.GetPath()))
+
+
+def _lens(prim: Usd.Prim, time: Usd.TimeCode, width: int, height: int, report: Report, conform: str,
+          settings: Usd.Prim | None) -> dict:
+    """The camera's projection, film window (conformed to width x height) and depth of field, as
+    `tracer.scene.Camera` keywords: what its attributes other than the transform give."""
+    cam = UsdGeom.Camera(prim)
     values = {}
     for key, attr in (("focal", cam.GetFocalLengthAttr()), ("h", cam.GetHorizontalApertureAttr()),
                       ("v", cam.GetVerticalApertureAttr()), ("h_off", cam.GetHorizontalApertureOffsetAttr()),
@@ -126,11 +138,10 @@ def usd_camera(prim: Usd.Prim, time: Usd.TimeCode, transforms: Transforms, width
                         str(prim.GetPath()), noun="camera")
     unit = Gf.Camera.APERTURE_UNIT
     h, v = conform_aperture(values["h"] * unit, values["v"] * unit, width / height, conform)
-    return S.Camera(eye=world[:3, 3], right=rotation[:, 0], up=rotation[:, 1], forward=-rotation[:, 2],
-                    projection=S.ORTHOGRAPHIC if orthographic else S.PERSPECTIVE,
-                    focal_length=values["focal"] * Gf.Camera.FOCAL_LENGTH_UNIT, h_aperture=h, v_aperture=v,
-                    h_offset=values["h_off"] * unit, v_offset=values["v_off"] * unit,
-                    f_stop=values["f_stop"], focus_distance=values["focus"], name=str(prim.GetPath()))
+    return dict(projection=S.ORTHOGRAPHIC if orthographic else S.PERSPECTIVE,
+                focal_length=values["focal"] * Gf.Camera.FOCAL_LENGTH_UNIT, h_aperture=h, v_aperture=v,
+                h_offset=values["h_off"] * unit, v_offset=values["v_off"] * unit,
+                f_stop=values["f_stop"], focus_distance=values["focus"])
 
 
 def _camera_rotation(prim: Usd.Prim, world: np.ndarray, report: Report) -> np.ndarray:

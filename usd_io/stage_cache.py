@@ -15,8 +15,9 @@ same Scene, array for array, as the frame converted on its own:
 - the local-to-world transform of a prim whose transform, and every ancestor's up to the nearest
   `!resetXformStack!`, cannot vary (`UsdGeom.Xformable.TransformMightBeTimeVarying`);
 - a light (not a textured dome) and a camera that are static in the first sense and whose
-  transforms are (`usd_io.lights`, `usd_io.camera`), and the walk of the stage when no visibility
-  it reads might vary (`usd_io.traverse`);
+  transforms are (`usd_io.lights`, `usd_io.camera`); a camera's lens when only its own xformOps
+  might vary (`is_static(prim, but_transform=True)`); the walk of the stage when no visibility it
+  reads might vary (`usd_io.traverse`);
 - facts no time code changes (`fact`): material bindings and GeomSubsets, the stage's cameras,
   whether its PointInstancers instance themselves; and one UsdGeom.BBoxCache for the world bounds,
   moved to each frame's time (`usd_io.convert.world_bounds`);
@@ -45,19 +46,20 @@ class StageCache:
     def __init__(self, stage: Usd.Stage):
         self.stage = stage
         self.results: dict = {}   # key -> (the report calls met computing it, the result) of a static prim
-        self._static: dict[str, bool] = {}
+        self._static: dict[tuple[str, bool], bool] = {}
         self._fixed: dict[str, bool] = {}   # prim path -> whether its local-to-world transform cannot vary
         self.worlds: dict = {}      # prim path -> the local-to-world matrix of a prim whose transform is fixed
         self.facts: dict = {}       # key -> a fact of the stage that no time code changes
         self.files: dict = {}       # (key, file, version) -> (the report calls met reading it, the result)
 
-    def is_static(self, prim: Usd.Prim) -> bool:
+    def is_static(self, prim: Usd.Prim, but_transform: bool = False) -> bool:
         """Whether nothing under `prim` (inclusive) can change with time: no attribute that might vary
-        over time, no connection to a prim outside the subtree. Checked once per prim."""
-        path = str(prim.GetPath())
-        if path not in self._static:
-            self._static[path] = static_subtree(prim)
-        return self._static[path]
+        over time, no connection to a prim outside the subtree; `but_transform`: `prim`'s own transform
+        (its xformOp attributes) may. Checked once per prim."""
+        key = (str(prim.GetPath()), but_transform)
+        if key not in self._static:
+            self._static[key] = static_subtree(prim, but_transform)
+        return self._static[key]
 
     def transform_fixed(self, prim: Usd.Prim) -> bool:
         """Whether `prim`'s local-to-world transform cannot change with time: no Xformable from `prim` up
@@ -87,16 +89,16 @@ class StageCache:
             self.facts[key] = compute()
         return self.facts[key]
 
-    def reuse(self, key, prim: Usd.Prim, report, make, keep=lambda result: True):
-        """`make(report)`, computed once while `prim` is static (`is_static`) and `keep(result)`; a
-        result reused replays its warnings into `report`."""
+    def reuse(self, key, prim: Usd.Prim, report, make, keep=lambda result: True, but_transform: bool = False):
+        """`make(report)`, computed once while `prim` is static (`is_static`, with `but_transform`) and
+        `keep(result)`; a result reused replays its warnings into `report`."""
         if key in self.results:
             calls, result = self.results[key]
             replay(calls, report)
             return result
         recording = Recording(report)
         result = make(recording)
-        if keep(result) and self.is_static(prim):
+        if keep(result) and self.is_static(prim, but_transform):
             self.results[key] = (recording.calls, result)
         return result
 
@@ -117,12 +119,15 @@ class StageCache:
         return self.files[key][1]
 
 
-def static_subtree(prim: Usd.Prim) -> bool:
+def static_subtree(prim: Usd.Prim, but_transform: bool = False) -> bool:
     """No attribute of `prim` or of a prim below it might vary over time, and none is connected to an
-    attribute outside that subtree (a value read through it could come from something animated)."""
+    attribute outside that subtree (a value read through it could come from something animated);
+    `but_transform`: except `prim`'s own xformOp attributes."""
     root = prim.GetPath()
     for p in Usd.PrimRange(prim, Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)):
         for attr in p.GetAttributes():
+            if but_transform and p == prim and attr.GetName().startswith("xformOp:"):
+                continue   # an xformOp (xformOpOrder is uniform)
             if attr.ValueMightBeTimeVarying():
                 return False
             if any(not target.GetPrimPath().HasPrefix(root) for target in attr.GetConnections()):
@@ -130,9 +135,10 @@ def static_subtree(prim: Usd.Prim) -> bool:
     return True
 
 
-def reuse(cache: StageCache | None, key, prim: Usd.Prim, report, make, keep=lambda result: True):
+def reuse(cache: StageCache | None, key, prim: Usd.Prim, report, make, keep=lambda result: True,
+          but_transform: bool = False):
     """`cache.reuse(...)`, or simply `make(report)` without a cache."""
-    return make(report) if cache is None else cache.reuse(key, prim, report, make, keep)
+    return make(report) if cache is None else cache.reuse(key, prim, report, make, keep, but_transform)
 
 
 def fact(cache: StageCache | None, key, compute):

@@ -175,6 +175,7 @@ def Xform "Rig"
         }
         def Camera "Cam"
         {
+            float focalLength.timeSamples = {1: 35, 3: 50}
             double3 xformOp:translate = (0, 1, 6)
             uniform token[] xformOpOrder = ["xformOp:translate"]
         }

@@ -79,6 +79,9 @@ def test_orbit_frames_match_fresh_conversions():
     for f, conv in zip(frames, converted):
         assert_same(conv, alone(ORBIT, f))
     assert sum(key[0] == "material" for key in cache.results) == 4   # the demo's materials are static
+    # the orbiting camera's transform is read every frame, its lens once; the animated key light every frame
+    assert cached(cache, "camera") == set() and cached(cache, "lens") == {"/Camera"}
+    assert cached(cache, "light") == {"/Lights/Sky", "/Lights/Sun"}
     assert [key for key in cache.results if key[0] == "mesh"] == [("mesh", "/World/Floor", "st", False, None)]
 
 
@@ -145,6 +148,7 @@ def test_what_moves_through_an_ancestor_is_read_every_frame(tmp_path):
         assert set(cache.worlds) == {"/Rig/Anchor/Pinned", "/Rig/Anchor/Sun", "/Still/Box", "/Still/Disk",
                                      "/Sky", "/Blink", "/Tiles"} | still_camera
         assert cached(cache, "camera") == still_camera
+        assert cached(cache, "lens") == still_camera   # the rig's camera has an animated focal length
     assert "light inputs:diffuse is not supported (ignored): /Still/Disk (1 light)" in converted[-1].warnings
     assert "GeomSubset indices out of range (ignored): /Tiles/Fixed (1 subset)" in converted[-1].warnings
     assert {key[1] for key in cache.results if key[0] == "subset faces"} == {"/Tiles/Fixed"}
@@ -167,6 +171,7 @@ def test_the_rig_does_move_between_frames(tmp_path):
     assert not np.array_equal(a.lights.u_axis[k], b.lights.u_axis[k])
     assert not np.array_equal(a.camera.eye, b.camera.eye)
     assert not np.array_equal(a.camera.forward, b.camera.forward)
+    assert a.camera.focal_length != b.camera.focal_length
     tiles = a.meshes.prototypes[a.meshes.prototype[a.meshes.names.index("/Tiles")]]
     moved = b.meshes.prototypes[b.meshes.prototype[b.meshes.names.index("/Tiles")]]
     assert not np.array_equal(tiles.material, moved.material)   # the subset's animated indices
@@ -206,3 +211,33 @@ def test_the_batch_bounds_follow_the_moving_prims(tmp_path):
         assert (kept.GetMin(), kept.GetMax()) == (fresh.GetMin(), fresh.GetMax())
         seen.add((tuple(kept.GetMin()), tuple(kept.GetMax())))
     assert len(seen) == 3
+
+
+def test_an_animated_disable_depth_of_field_is_read_every_frame(tmp_path):
+    """The camera is static, but the RenderSettings prim turning its depth of field off is animated."""
+    path = write_stage(tmp_path, "dof.usda", '''#usda 1.0
+(
+    startTimeCode = 1
+    endTimeCode = 3
+)
+def Camera "Camera"
+{
+    float fStop = 2.8
+    float focusDistance = 5
+}
+def Sphere "Ball"
+{
+}
+def Scope "Render"
+{
+    def RenderSettings "Settings"
+    {
+        uniform bool disableDepthOfField.timeSamples = {1: 0, 3: 1}
+    }
+}
+''')
+    converted, cache = batch(path, [1, 3, 1])
+    for f, conv in zip([1, 3, 1], converted):
+        assert_same(conv, alone(path, f))
+    assert [conv.scene.camera.f_stop > 0 for conv in converted] == [True, False, True]
+    assert cached(cache, "camera") == cached(cache, "lens") == set()
