@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from tracer.borrow import borrowed, f32_bits, keep_alive
-from tracer.bvh import slab_axis
+from tracer.bvh import SLAB_SCALE
 from tracer.columns import M_OPACITY, M_TRANSPARENT
 from tracer.cutouts import CutOuts, cut_out, cut_record
 from tracer.geometry_rows import blas_rows, node_rows, shading_rows
@@ -117,12 +117,34 @@ def new_traversal_stack():
 # -- the pieces of a walk ----------------------------------------------------------------------
 
 @njit(inline="always", **JIT)
-def node_entry(nodes, i, ox, oy, oz, ix, iy, iz, tmax):
-    """Entry distance of the ray into node i's box within [0, tmax], or INF: `tracer.bvh.slab` on the
-    node's float32 bounds (conservative, inclusive, NaN-safe)."""
-    tn, tf = slab_axis(f32_bits(nodes[i, 0]), f32_bits(nodes[i, 3]), ox, ix, 0.0, tmax)
-    tn, tf = slab_axis(f32_bits(nodes[i, 1]), f32_bits(nodes[i, 4]), oy, iy, tn, tf)
-    tn, tf = slab_axis(f32_bits(nodes[i, 2]), f32_bits(nodes[i, 5]), oz, iz, tn, tf)
+def near_columns(ix, iy, iz):
+    """The node columns of the near bound per axis for a ray of inverse direction i: 0 (lo) where the
+    ray goes up the axis, 3 (hi) where it goes down; the far bound is in column 3 - near."""
+    return (3 if ix < 0.0 else 0), (3 if iy < 0.0 else 0), (3 if iz < 0.0 else 0)
+
+
+@njit(inline="always", **JIT)
+def node_entry(nodes, i, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax):
+    """Entry distance of the ray into node i's box within [0, tmax], or INF: the slab test of
+    `tracer.bvh.slab` on the node's float32 bounds (conservative, inclusive, NaN-safe), without
+    branches: the near and far bounds are picked by the direction's signs (`near_columns`), so no
+    swap is needed, and a NaN end (0 * inf: the origin on a slab plane, the direction in it) fails
+    its comparison and leaves [tn, tf] as it was, while the other end of that axis is then an
+    infinity on the side that narrows nothing: the same intervals as `tracer.bvh.slab_axis`."""
+    tn = 0.0
+    tf = tmax
+    a = (f32_bits(nodes[i, cx]) - ox) * ix
+    b = (f32_bits(nodes[i, 3 - cx]) - ox) * ix * SLAB_SCALE
+    tn = a if a > tn else tn
+    tf = b if b < tf else tf
+    a = (f32_bits(nodes[i, 1 + cy]) - oy) * iy
+    b = (f32_bits(nodes[i, 4 - cy]) - oy) * iy * SLAB_SCALE
+    tn = a if a > tn else tn
+    tf = b if b < tf else tf
+    a = (f32_bits(nodes[i, 2 + cz]) - oz) * iz
+    b = (f32_bits(nodes[i, 5 - cz]) - oz) * iz * SLAB_SCALE
+    tn = a if a > tn else tn
+    tf = b if b < tf else tf
     if tn <= tf:
         return tn
     return INF
@@ -177,11 +199,11 @@ def _pop(stack, sp, base, tbest):
 
 
 @njit(inline="always", **JIT)
-def _descend(nodes, stack, sp, base, left, ox, oy, oz, ix, iy, iz, tbest):
+def _descend(nodes, stack, sp, base, left, ox, oy, oz, ix, iy, iz, cx, cy, cz, tbest):
     """Step from an internal node into its nearer child the ray enters, pushing the farther one with
     its entry distance; with neither entered, pop: (next node or -1, new sp)."""
-    tl = node_entry(nodes, left, ox, oy, oz, ix, iy, iz, tbest)
-    tr = node_entry(nodes, left + 1, ox, oy, oz, ix, iy, iz, tbest)
+    tl = node_entry(nodes, left, ox, oy, oz, ix, iy, iz, cx, cy, cz, tbest)
+    tr = node_entry(nodes, left + 1, ox, oy, oz, ix, iy, iz, cx, cy, cz, tbest)
     if tl != INF and tr != INF:
         near, far, tfar = (left, left + 1, tr) if tl <= tr else (left + 1, left, tl)
         stack[sp, 0] = far
@@ -203,12 +225,13 @@ def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, s
     caller, `closest_hit`: a call per mesh instance visited costs more than the walk of a small mesh."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    cx, cy, cz = near_columns(ix, iy, iz)
     best = -1
     bu = 0.0
     bv = 0.0
     bdt = INF
     node = root
-    if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, tbest) == INF:
+    if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tbest) == INF:
         return tbest, -1, 0.0, 0.0, INF
     sp = STACK
     while node >= 0:
@@ -225,7 +248,7 @@ def blas_closest(nodes, tri_v, cut, root, ox, oy, oz, dx, dy, dz, tmin, tbest, s
                     bdt = dt
             node, sp = _pop(stack, sp, STACK, tbest)
             continue
-        node, sp = _descend(nodes, stack, sp, STACK, nodes[node, 6], ox, oy, oz, ix, iy, iz, tbest)
+        node, sp = _descend(nodes, stack, sp, STACK, nodes[node, 6], ox, oy, oz, ix, iy, iz, cx, cy, cz, tbest)
     return tbest, best, bu, bv, bdt
 
 
@@ -245,8 +268,9 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
     if inst.shape[0] == 0:
         return INF, -1, -1, 0.0, 0.0, INF
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    cx, cy, cz = near_columns(ix, iy, iz)
     node = 0
-    if node_entry(nodes, 0, ox, oy, oz, ix, iy, iz, best_t) == INF:
+    if node_entry(nodes, 0, ox, oy, oz, ix, iy, iz, cx, cy, cz, best_t) == INF:
         node = -1
     sp = 0
     while node >= 0:
@@ -269,7 +293,7 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
                         best_t, best_obj, best_part, bdt = t, obj, part, INF
             node, sp = _pop(stack, sp, 0, best_t)
             continue
-        node, sp = _descend(nodes, stack, sp, 0, nodes[node, 6], ox, oy, oz, ix, iy, iz, best_t)
+        node, sp = _descend(nodes, stack, sp, 0, nodes[node, 6], ox, oy, oz, ix, iy, iz, cx, cy, cz, best_t)
     if best_obj < 0:
         return INF, -1, -1, 0.0, 0.0, INF
     return best_t, best_obj, best_part, bu, bv, bdt
@@ -284,13 +308,13 @@ def _transparent(mats, m):
 
 
 @njit(inline="always", **JIT)
-def _next_leaf(nodes, stack, sp, base, ox, oy, oz, ix, iy, iz, tmax):
+def _next_leaf(nodes, stack, sp, base, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax):
     """The any-hit walk's next leaf the ray enters within tmax, popping from stack rows [base, sp)
     and pushing the children of every internal node it enters: (leaf or -1 when none is left, sp)."""
     while sp > base:
         sp -= 1
         node = int(stack[sp, 0])
-        if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, tmax) == INF:
+        if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax) == INF:
             continue
         if nodes[node, 7] > 0:
             return node, sp
@@ -309,11 +333,12 @@ def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax
     soft-shadow scene over a mesh floor, 2.5 s more compile time for a kernel)."""
     kx, ky, kz, sx, sy, sz = ray_shear(dx, dy, dz)
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    cx, cy, cz = near_columns(ix, iy, iz)
     seen = 0
     stack[STACK, 0] = root
     sp = STACK + 1
     while True:
-        node, sp = _next_leaf(nodes, stack, sp, STACK, ox, oy, oz, ix, iy, iz, tmax)
+        node, sp = _next_leaf(nodes, stack, sp, STACK, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
         if node < 0:
             return seen
         first = nodes[node, 6]
@@ -333,11 +358,12 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     if inst.shape[0] == 0:
         return 0
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    cx, cy, cz = near_columns(ix, iy, iz)
     seen = 0
     stack[0, 0] = 0
     sp = 1
     while True:
-        node, sp = _next_leaf(nodes, stack, sp, 0, ox, oy, oz, ix, iy, iz, tmax)
+        node, sp = _next_leaf(nodes, stack, sp, 0, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
         if node < 0:
             return seen
         first = nodes[node, 6]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tracer import bvh
-from tracer.accel import geometry_record, node_entry, outward_float32
+from tracer.accel import geometry_record, near_columns, node_entry, outward_float32
 from tracer.builder import SceneBuilder, look_at_camera, rotate, scale, translate
 from tracer.intersect import INF, hit_shape, hit_triangle, ray_shear
 from tracer.pack import MESH_OBJECT, pack
@@ -141,5 +141,42 @@ def test_kernel_nodes_enter_every_box_the_exact_slab_test_enters(seed):
             exact = bvh.slab(lo, hi, i, *o, *inv, INF)
             if exact < INF:
                 met += 1
-                assert node_entry(G.nodes, i, *o, *inv, INF) <= exact
+                assert node_entry(G.nodes, i, *o, *inv, *near_columns(*inv), INF) <= exact
     assert met > 1000
+
+
+def _kernel_node(lo, hi) -> np.ndarray:
+    """A one-row kernel node table holding the float32 box [lo, hi]."""
+    nodes = np.zeros((1, 8), dtype=np.int32)
+    nodes.view(np.float32)[0, 0:3] = lo
+    nodes.view(np.float32)[0, 3:6] = hi
+    return nodes
+
+
+def test_branchless_node_entry_is_the_slab_test_bit_for_bit():
+    """`node_entry` picks near and far bounds by the direction's signs instead of swapping, and lets a
+    NaN end fail its comparison instead of testing for it: on rays that start on the box's planes
+    with +0 and -0 direction components, inside, outside and through corners, it returns exactly
+    what `tracer.bvh.slab` (the swap-and-test form) returns on the same float32 bounds."""
+    rng = np.random.default_rng(5)
+    lo = np.array([-1.0, 0.0, 2.0], dtype=np.float32)
+    hi = np.array([1.0, 0.5, 2.0], dtype=np.float32)     # z flat: a zero-thickness box
+    nodes = _kernel_node(lo, hi)
+    lo64, hi64 = lo.astype(np.float64)[None], hi.astype(np.float64)[None]
+    planes = [np.array([lo64[0, a], hi64[0, a], 0.5 * (lo64[0, a] + hi64[0, a]), lo64[0, a] - 1.0, hi64[0, a] + 3.0])
+              for a in range(3)]
+    comps = np.array([0.0, -0.0, 1.0, -1.0, 0.25, -3.0])
+    cases = 0
+    for _ in range(3000):
+        o = np.array([rng.choice(planes[a]) for a in range(3)])
+        d = rng.choice(comps, 3)
+        if not d.any():
+            continue
+        with np.errstate(divide="ignore"):
+            inv = 1.0 / d
+        for tmax in (INF, 1.0, 0.0):
+            want = bvh.slab(lo64, hi64, 0, *o, *inv, tmax)
+            got = node_entry(nodes, 0, *o, *inv, *near_columns(*inv), tmax)
+            assert got == want or (np.isinf(got) and np.isinf(want)), (o, d, tmax, got, want)
+            cases += want < INF
+    assert cases > 1000
