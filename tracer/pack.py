@@ -153,7 +153,7 @@ def pack(scene: Scene, warnings: list | None = None, sources: list | None = None
     n_obj = len(kinds)
     blo_a = np.array(blo).reshape(n_obj, 3)
     bhi_a = np.array(bhi).reshape(n_obj, 3)
-    tlas = bvh.build(blo_a, bhi_a, max_leaf=2)
+    tlas = bvh.build(blo_a, bhi_a, max_leaf=1)
 
     def cat(parts, shape, dtype):
         one = parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype)
