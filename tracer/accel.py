@@ -310,20 +310,17 @@ def _transparent(mats, m):
 
 
 @njit(inline="always", **JIT)
-def _next_leaf(nodes, stack, sp, base, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax):
-    """The any-hit walk's next leaf the ray enters within tmax, popping from stack rows [base, sp)
-    and pushing the children of every internal node it enters: (leaf or -1 when none is left, sp)."""
-    while sp > base:
-        sp -= 1
-        node = int(stack[sp, 0])
-        if node_entry(nodes, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax) == INF:
-            continue
+def _next_leaf(nodes, stack, sp, base, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax):
+    """The any-hit walk's next leaf the ray enters within tmax, from `node` (a node the ray enters, or
+    -1 to pop one from stack rows [base, sp)): near child first, as the closest-hit walk goes
+    (`_descend`), so the nearer child stays in a register instead of a round trip through the
+    stack: (leaf or -1 when none is left, sp)."""
+    if node < 0:
+        node, sp = _pop(stack, sp, base, tmax)
+    while node >= 0:
         if nodes[node, 7] > 0:
             return node, sp
-        left = nodes[node, 6]
-        stack[sp, 0] = left + 1
-        stack[sp + 1, 0] = left
-        sp += 2
+        node, sp = _descend(nodes, stack, sp, base, nodes[node, 6], ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
     return -1, sp
 
 
@@ -337,10 +334,10 @@ def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     cx, cy, cz = near_columns(ix, iy, iz)
     seen = 0
-    stack[STACK, 0] = root
-    sp = STACK + 1
+    node = root if node_entry(nodes, root, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax) != INF else -1
+    sp = STACK
     while True:
-        node, sp = _next_leaf(nodes, stack, sp, STACK, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
+        node, sp = _next_leaf(nodes, stack, sp, STACK, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
         if node < 0:
             return seen
         first = nodes[node, 6]
@@ -350,6 +347,7 @@ def _blas_any(nodes, tri_v, tri_s, cut, mats, root, ox, oy, oz, dx, dy, dz, tmax
                 if not _transparent(mats, int(tri_s[tri, T_MAT])):
                     return 2
                 seen = 1
+        node = -1
 
 
 @njit(**HOT)
@@ -362,10 +360,10 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
     ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
     cx, cy, cz = near_columns(ix, iy, iz)
     seen = 0
-    stack[0, 0] = 0
-    sp = 1
+    node = 0 if node_entry(nodes, 0, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax) != INF else -1
+    sp = 0
     while True:
-        node, sp = _next_leaf(nodes, stack, sp, 0, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
+        node, sp = _next_leaf(nodes, stack, sp, 0, node, ox, oy, oz, ix, iy, iz, cx, cy, cz, tmax)
         if node < 0:
             return seen
         first = nodes[node, 6]
@@ -383,6 +381,7 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
             if r == 2:
                 return 2
             seen = max(seen, r)
+        node = -1
 
 
 @njit(inline="always", **JIT)
