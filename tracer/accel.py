@@ -39,8 +39,8 @@ from tracer.columns import M_OPACITY, M_TRANSPARENT
 from tracer.cutouts import CutOuts, cut_out, cut_record
 from tracer.geometry_rows import blas_rows, node_rows, shading_rows
 from tracer.threads import run_pieces
-from tracer.intersect import (INF, hit_box, hit_capsule, hit_frustum, hit_sphere, point_on_ray, ray_shear,
-                              shape_surface, watertight_bounded)
+from tracer.intersect import (INF, component, hit_box, hit_capsule, hit_frustum, hit_sphere, point_on_ray,
+                              ray_shear, shape_surface, watertight_sheared)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
 from tracer.vec import HOT, JIT, normalize3
 
@@ -161,9 +161,20 @@ def xform_row(m, k, c, x, y, z, w):
 @njit(inline="always", **JIT)
 def hit_triangle_row(v, tri, ox, oy, oz, kx, ky, kz, sx, sy, sz, tmin, tmax):
     """`tracer.intersect.watertight_bounded` on row `tri` of v (T, 9): (t, b1, b2, delta_t), t = INF
-    for a miss (callers that need no bound drop delta_t, and the compiler with it)."""
-    return watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, v[tri, 0], v[tri, 1], v[tri, 2], v[tri, 3],
-                              v[tri, 4], v[tri, 5], v[tri, 6], v[tri, 7], v[tri, 8], tmin, tmax)
+    for a miss (callers that need no bound drop delta_t, and the compiler with it). The permuted
+    coordinates are loaded by column (v[tri, 3 j + kx]) rather than all nine loaded and each picked
+    by `component`'s compare-and-select (27 of them a triangle); unsigned columns, so Numba adds no
+    negative-index wrap-around to the nine loads. The same values, so the same bits."""
+    ux, uy, uz = np.uint64(kx), np.uint64(ky), np.uint64(kz)
+    okx, oky, okz = component(ox, oy, oz, kx), component(ox, oy, oz, ky), component(ox, oy, oz, kz)
+    return watertight_sheared(v[tri, ux] - okx, v[tri, uy] - oky, v[tri, uz] - okz,
+                              v[tri, _U3 + ux] - okx, v[tri, _U3 + uy] - oky, v[tri, _U3 + uz] - okz,
+                              v[tri, _U6 + ux] - okx, v[tri, _U6 + uy] - oky, v[tri, _U6 + uz] - okz,
+                              sx, sy, sz, tmin, tmax)
+
+
+#: Column offsets of a triangle row's second and third vertex, unsigned (`hit_triangle_row`).
+_U3, _U6 = np.uint64(3), np.uint64(6)
 
 
 @njit(inline="always", **JIT)

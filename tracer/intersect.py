@@ -323,15 +323,18 @@ def watertight_bounded(ox, oy, oz, kx, ky, kz, sx, sy, sz, p0x, p0y, p0z, p1x, p
     the ray, so `point_on_ray` can place a hit on a huge triangle from it (docs/robustness.md).
     """
     okx, oky, okz = component(ox, oy, oz, kx), component(ox, oy, oz, ky), component(ox, oy, oz, kz)
-    a0 = component(p0x, p0y, p0z, kx) - okx
-    a1 = component(p0x, p0y, p0z, ky) - oky
-    a2 = component(p0x, p0y, p0z, kz) - okz
-    b0 = component(p1x, p1y, p1z, kx) - okx
-    b1 = component(p1x, p1y, p1z, ky) - oky
-    b2 = component(p1x, p1y, p1z, kz) - okz
-    c0 = component(p2x, p2y, p2z, kx) - okx
-    c1 = component(p2x, p2y, p2z, ky) - oky
-    c2 = component(p2x, p2y, p2z, kz) - okz
+    return watertight_sheared(component(p0x, p0y, p0z, kx) - okx, component(p0x, p0y, p0z, ky) - oky,
+                              component(p0x, p0y, p0z, kz) - okz, component(p1x, p1y, p1z, kx) - okx,
+                              component(p1x, p1y, p1z, ky) - oky, component(p1x, p1y, p1z, kz) - okz,
+                              component(p2x, p2y, p2z, kx) - okx, component(p2x, p2y, p2z, ky) - oky,
+                              component(p2x, p2y, p2z, kz) - okz, sx, sy, sz, tmin, tmax)
+
+
+@njit(inline="always", **JIT)
+def watertight_sheared(a0, a1, a2, b0, b1, b2, c0, c1, c2, sx, sy, sz, tmin, tmax):
+    """The rest of `watertight_bounded`, from the vertices relative to the ray's origin with their axes
+    permuted to (kx, ky, kz): a = p0 - o, b = p1 - o, c = p2 - o. Callers gather those as suits
+    their storage (`tracer.accel.hit_triangle_row` loads them by column) and get the same bits."""
     ax, ay = a0 - sx * a2, a1 - sy * a2
     bx, by = b0 - sx * b2, b1 - sy * b2
     cx, cy = c0 - sx * c2, c1 - sy * c2
