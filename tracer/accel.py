@@ -20,11 +20,12 @@ Why so few arrays: Numba passes every array member of a record as its own 7-9 ma
 call costs about 8 ns per array passed (measured: 30 arrays 663 ns, 2 arrays 426 ns for one body),
 so the first kernel, which passed 39 arrays to every traversal, spent most of its time in calls.
 
-Traversal reads bounds as float64 and tests in float64 (the slab test of `tracer.bvh`), near child
-first, with a short stack of (node, entry distance) so that a popped node farther than the best hit
-is skipped. Shadow rays use an any-hit walk that stops at the first opaque surface; only a path
-through transparent surfaces falls back to the exact closest-hit walk that multiplies
-(1 - opacity) over every crossing, in order. No function here allocates or takes an array view per
+Traversal reads bounds as float64 and tests in float64 (the slab test of `tracer.bvh`, without
+branches: `node_entry`), near child first, with a short stack of (node, entry distance) so that a
+popped node farther than the best hit is skipped. Shadow rays use an any-hit walk, also near child
+first, that stops at the first opaque surface; only a path through transparent surfaces falls back
+to the exact closest-hit walk that multiplies (1 - opacity) over every crossing, in order. TLAS
+leaves hold one object each (`tracer.pack`). No function here allocates or takes an array view per
 ray: rows are read by index.
 """
 
