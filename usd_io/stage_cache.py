@@ -92,14 +92,21 @@ class StageCache:
     def reuse(self, key, prim: Usd.Prim, report, make, keep=lambda result: True, but_transform: bool = False):
         """`make(report)`, computed once while `prim` is static (`is_static`, with `but_transform`) and
         `keep(result)`; a result reused replays its warnings into `report`."""
-        if key in self.results:
-            calls, result = self.results[key]
+        return self.remember(self.results, key, report, make,
+                             lambda result: keep(result) and self.is_static(prim, but_transform))
+
+    @staticmethod
+    def remember(store: dict, key, report, make, keep=lambda result: True):
+        """store[key]'s result, its warnings replayed into `report`; else `make(report)`, kept in store
+        (with the report calls met computing it) when `keep(result)`."""
+        if key in store:
+            calls, result = store[key]
             replay(calls, report)
             return result
         recording = Recording(report)
         result = make(recording)
-        if keep(result) and self.is_static(prim, but_transform):
-            self.results[key] = (recording.calls, result)
+        if keep(result):
+            store[key] = (recording.calls, result)
         return result
 
     def from_file(self, key, file_path: str, report, read):
@@ -110,13 +117,7 @@ class StageCache:
             version = (st.st_size, st.st_mtime_ns)
         except OSError:
             version = None
-        key = (key, file_path, version)
-        if key not in self.files:
-            recording = Recording(report)
-            self.files[key] = (recording.calls, read(recording))
-        else:
-            replay(self.files[key][0], report)
-        return self.files[key][1]
+        return self.remember(self.files, (key, file_path, version), report, read)
 
 
 def static_subtree(prim: Usd.Prim, but_transform: bool = False) -> bool:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 from pxr import Usd, UsdGeom, UsdLux
 
-from usd_io.report import Recording, Report, replay
+from usd_io.report import Report
 from usd_io.stage_cache import StageCache
 
 # The gprim types `usd_io.geometry` converts.
@@ -56,16 +56,12 @@ def walk(root: Usd.Prim, time: Usd.TimeCode, report: Report, *, prototype: bool 
     key = ("walk", str(root.GetPath()), prototype)
     if cache is None or cache.facts.get(key) == "varies":
         return _walk(root, time, report, prototype)[0]
-    if key not in cache.results:
-        recording = Recording(report)
-        found, varying = _walk(root, time, recording, prototype, check=True)
-        if varying:
-            cache.facts[key] = "varies"
-            return found
-        cache.results[key] = (recording.calls, found)
-    else:
-        replay(cache.results[key][0], report)
-    found = cache.results[key][1]
+    found, varying = cache.remember(cache.results, key, report,
+                                    lambda recording: _walk(root, time, recording, prototype, check=True),
+                                    keep=lambda result: not result[1])
+    if varying:
+        cache.facts[key] = "varies"
+        return found
     return Found(list(found.gprims), list(found.instancers), list(found.lights))
 
 
