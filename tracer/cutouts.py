@@ -21,7 +21,7 @@ from numba.extending import overload
 
 from tracer.scene import MAP_OPACITY, Scene
 from tracer.texture_data import texture_record, used_textures
-from tracer.textures import sample
+from tracer.textures import corner_st, sample
 
 #: The texture lookup's arrays (`tracer.texture_data.TextureData` names) for the opacity maps of cut-outs,
 #: and tri_cut (T, 2): per packed triangle the threshold (0: not a cut-out) and its opacity map.
@@ -78,9 +78,6 @@ def _cut_out(G, tri, b1, b2):
         thr = G.tri_cut[tri, 0]
         if thr <= 0.0:
             return False
-        uv = G.tri_uv
-        b0 = 1.0 - b1 - b2
-        s = b0 * uv[tri, 0, 0] + b1 * uv[tri, 1, 0] + b2 * uv[tri, 2, 0]
-        t = b0 * uv[tri, 0, 1] + b1 * uv[tri, 1, 1] + b2 * uv[tri, 2, 1]
+        s, t = corner_st(G.tri_uv, tri, b1, b2)
         return sample(G.pixels, G.head, int(G.tri_cut[tri, 1]), s, t)[0] < thr
     return impl

@@ -111,6 +111,15 @@ def highlight_exponent(roughness):
     return min(max(2.0 / (alpha * alpha) - 2.0, 1.0), MAX_HIGHLIGHT_EXPONENT)
 
 
+@njit(inline="always", **JIT)
+def corner_st(tri_uv, tri, b1, b2):
+    """Texture coordinates (s, t) at barycentrics (b1, b2) of packed triangle `tri`, from its corner
+    uvs tri_uv (T, 3, 2): what the texture maps and the cut-outs look up."""
+    b0 = 1.0 - b1 - b2
+    return (b0 * tri_uv[tri, 0, 0] + b1 * tri_uv[tri, 1, 0] + b2 * tri_uv[tri, 2, 0],
+            b0 * tri_uv[tri, 0, 1] + b1 * tri_uv[tri, 1, 1] + b2 * tri_uv[tri, 2, 1])
+
+
 @njit(**HOT)
 def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz):
     """The shading terms at a hit on packed triangle `tri` (-1: not a mesh) with barycentrics (b1, b2)
@@ -119,10 +128,7 @@ def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
     `tracer.material_terms` on the hit's inputs; F0 keeps the constant diffuseColor."""
     if tri < 0 or T.m_any[mat] == 0 or T.tri_has_uv[tri] == 0:
         return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
-    uv = T.tri_uv
-    b0 = 1.0 - b1 - b2
-    s = b0 * uv[tri, 0, 0] + b1 * uv[tri, 1, 0] + b2 * uv[tri, 2, 0]
-    t = b0 * uv[tri, 0, 1] + b1 * uv[tri, 1, 1] + b2 * uv[tri, 2, 1]
+    s, t = corner_st(T.tri_uv, tri, b1, b2)
     inp = T.m_in
     slot = T.m_tex
     px = T.pixels
@@ -161,7 +167,7 @@ def hit_terms(T, mat, tri, b1, b2, ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
         ks = (f0r + f0g + f0b) / 3.0 * (n_exp + 2.0) / 8.0
     if slot[mat, MAP_NORMAL] >= 0:
         mx, my, mz = sample(px, hd, slot[mat, MAP_NORMAL], s, t)
-        nx, ny, nz = mapped_normal(T.tri_tan, tri, b0, b1, b2, mx, my, mz, nx, ny, nz)
+        nx, ny, nz = mapped_normal(T.tri_tan, tri, 1.0 - b1 - b2, b1, b2, mx, my, mz, nx, ny, nz)
     return ar, ag, ab, ks, n_exp, er, eg, eb, nx, ny, nz
 
 
