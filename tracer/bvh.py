@@ -397,8 +397,6 @@ def _move_top(nodes, root, first, end, dst, tasks) -> int:
     return dst + end - first
 
 
-
-
 @njit(inline="always", **JIT)
 def slab_axis(lo, hi, o, inv, tn, tf):
     """Narrow [tn, tf] by one axis' slab. A NaN end (0 * inf: the origin exactly on a slab plane with
@@ -419,7 +417,9 @@ def slab_axis(lo, hi, o, inv, tn, tf):
 def slab(node_min, node_max, i, ox, oy, oz, ix, iy, iz, tmax):
     """Entry distance of the ray into box i, or INF if it misses within [0, tmax]. Conservative: the far
     distance is scaled by 1 + 2 gamma(3) (Ize 2013), comparisons are inclusive (flat boxes are hit),
-    and a ray lying in a slab's plane is inside it."""
+    and a ray lying in a slab's plane is inside it. The definition: the kernel runs the same test
+    without branches on its float32 nodes (`tracer.accel.node_entry`), which tests/tracer/test_bvh.py
+    holds to this one bit for bit."""
     tn, tf = slab_axis(node_min[i, 0], node_max[i, 0], ox, ix, 0.0, tmax)
     tn, tf = slab_axis(node_min[i, 1], node_max[i, 1], oy, iy, tn, tf)
     tn, tf = slab_axis(node_min[i, 2], node_max[i, 2], oz, iz, tn, tf)
