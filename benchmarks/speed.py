@@ -222,26 +222,17 @@ def section_triangles(a, out: dict) -> None:
 
 
 def frame_runs(scene, repeats: int, threads: int) -> list[tuple[float, list]]:
-    """(trace seconds, `tracer.render.run_kernel`'s timeline) of `repeats` frames (after one warm-up) on
-    `threads` threads, the scene packed and its kernel loaded once (`render`'s trace time, without
-    packing the scene again for every frame)."""
-    from tracer.adaptive import kernel_aa
-    from tracer.effects import analyse, kernel_args
-    from tracer.pack import camera_media, pack
-    from tracer.records import kernel_records
-    from tracer.render import compile_kernel, run_kernel
-    s, effects, sources = scene.settings, analyse(scene), []
-    P = pack(scene, [], sources)
-    media, fx, R, aa = camera_media(P, scene), kernel_args(scene, P, effects, sources, []), kernel_records(P), kernel_aa(s)
-    compile_kernel(scene, P, effects, fx, R, aa)
-    runs = []
-    for _ in range(repeats + 1):
-        image, timeline = np.zeros((s.height, s.width, 3)), []
-        split = np.zeros((s.height, s.width) if aa is not None else (1, 1), dtype=np.int32)
-        t0 = time.perf_counter()
-        run_kernel(R, media, fx, s.width, s.height, s.samples_per_axis, effects.depth, (0, s.height), image,
-                   threads=threads, aa=aa, split=split, timeline=timeline)
-        runs.append((time.perf_counter() - t0, timeline))
+    """(trace seconds, `tracer.render.run_kernel`'s timeline) of `repeats` renders (after one warm-up) on
+    `threads` threads."""
+    from tracer.render import render
+    numba.set_num_threads(threads)
+    try:
+        runs = []
+        for _ in range(repeats + 1):
+            timeline = []
+            runs.append((render(scene, timeline=timeline).stats.trace_seconds, timeline))
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     return runs[1:]
 
 

@@ -194,13 +194,14 @@ class Cancelled(Exception):
 
 
 def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int] | None = None,
-           all_effects: bool = False, cancelled=None, progress=None) -> RenderResult:
+           all_effects: bool = False, cancelled=None, progress=None, timeline: list | None = None) -> RenderResult:
     """Render the whole image (or rows [r0, r1) of it; other rows stay black).
 
     effects: the effect set to compile in (default: what `tracer.effects.analyse` finds the scene
     calls for); all_effects: every effect on (`--effects all`), for comparison; cancelled: None or
     a callable asked between batches of tiles, True stops the render (`Cancelled`); progress: None
-    or a callable given (tiles done, tiles in all) as the frame goes (`run_kernel`).
+    or a callable given (tiles done, tiles in all) as the frame goes; timeline: None or a list given
+    the frame's batches of tiles (both `run_kernel`'s).
     """
     s = scene.settings
     if effects is None:
@@ -225,7 +226,8 @@ def render(scene: Scene, *, effects: Effects | None = None, rows: tuple[int, int
     split = np.zeros((s.height, s.width) if aa is not None else (1, 1), dtype=np.int32)
     t0 = time.perf_counter()
     counters = run_kernel(R, media, fx, s.width, s.height, s.samples_per_axis, effects.depth,
-                          rows if rows is not None else (0, s.height), image, cancelled, progress, aa=aa, split=split)
+                          rows if rows is not None else (0, s.height), image, cancelled, progress, aa=aa, split=split,
+                          timeline=timeline)
     t_trace = time.perf_counter() - t0
     c = counters.sum(axis=0)
     stats = RenderStats(build_seconds=t_build, jit_seconds=t_jit, trace_seconds=t_trace,
