@@ -487,7 +487,8 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
         e1x, e1y, e1z = v[part, 3] - v[part, 0], v[part, 4] - v[part, 1], v[part, 5] - v[part, 2]
         e2x, e2y, e2z = v[part, 6] - v[part, 0], v[part, 7] - v[part, 1], v[part, 8] - v[part, 2]
         gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-        if ts[part, T_SMOOTH] > 0.0:
+        smooth = ts[part, T_SMOOTH] > 0.0
+        if smooth:
             sx = b0 * ts[part, 0] + b1 * ts[part, 3] + b2 * ts[part, 6]
             sy = b0 * ts[part, 1] + b1 * ts[part, 4] + b2 * ts[part, 7]
             sz = b0 * ts[part, 2] + b1 * ts[part, 5] + b2 * ts[part, 8]
@@ -505,6 +506,7 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
         px, py, pz, gx, gy, gz = shape_surface(int(inst[obj, I_KIND]), inst[obj, I_PARAMS:I_PARAMS + 4],
                                                lox, loy, loz, ldx, ldy, ldz, t, part)
         sx, sy, sz = gx, gy, gz
+        smooth = False
         mat = int(inst[obj, I_MAT])
         err = world_error(inst, obj, abs(px), abs(py), abs(pz))
     wx, wy, wz = xform_row(inst, obj, I_XF, px, py, pz, 1.0)
@@ -512,10 +514,13 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
     gx, gy, gz = normalize3(inst[obj, 0] * gx + inst[obj, 4] * gy + inst[obj, 8] * gz,
                             inst[obj, 1] * gx + inst[obj, 5] * gy + inst[obj, 9] * gz,
                             inst[obj, 2] * gx + inst[obj, 6] * gy + inst[obj, 10] * gz)
-    sx, sy, sz = normalize3(inst[obj, 0] * sx + inst[obj, 4] * sy + inst[obj, 8] * sz,
-                            inst[obj, 1] * sx + inst[obj, 5] * sy + inst[obj, 9] * sz,
-                            inst[obj, 2] * sx + inst[obj, 6] * sy + inst[obj, 10] * sz)
-    if sx == 0.0 and sy == 0.0 and sz == 0.0:
+    if smooth:
+        sx, sy, sz = normalize3(inst[obj, 0] * sx + inst[obj, 4] * sy + inst[obj, 8] * sz,
+                                inst[obj, 1] * sx + inst[obj, 5] * sy + inst[obj, 9] * sz,
+                                inst[obj, 2] * sx + inst[obj, 6] * sy + inst[obj, 10] * sz)
+        if sx == 0.0 and sy == 0.0 and sz == 0.0:
+            sx, sy, sz = gx, gy, gz
+    else:       # a flat normal is the geometric one: the same arithmetic on the same numbers, done once
         sx, sy, sz = gx, gy, gz
     return wx, wy, wz, gx, gy, gz, sx, sy, sz, mat, err
 
