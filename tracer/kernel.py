@@ -42,6 +42,7 @@ from numba import njit
 from tracer.accel import I_KIND, MESH_OBJECT, closest_hit, surface
 from tracer.adaptive import contrast, encode
 from tracer.borrow import borrowed, keep_alive
+from tracer.columns import M_GLOSS, M_TRANSPARENT
 from tracer.depth_of_field import lens_point, pixel_lens_seed
 from tracer.environment import env_radiance
 from tracer.fog import fog_segment
@@ -157,6 +158,9 @@ def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows
                 log[row, L_LOCAL], log[row, L_LOCAL + 1], log[row, L_LOCAL + 2] = lr, lg, lb
             if depth >= max_depth:
                 continue
+            if mats[mat, M_GLOSS] <= 0.0 and not (refraction is not None and refraction
+                                                  and mats[mat, M_TRANSPARENT] != 0.0):
+                continue     # opaque, no mirror term: `scatter` would push nothing (a call saved a matte hit)
             sp, eta, fres = scatter(mats, spectral, refraction, rays, sp, scratch, counters, obj, is_mesh, mat,
                                     entering, px, py, pz, gx, gy, gz, nx, ny, nz, dx, dy, dz, err, wr, wg, wb,
                                     depth, nmed, wave, 4 * row)
