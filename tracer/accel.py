@@ -41,7 +41,7 @@ from tracer.cutouts import CutOuts, cut_out, cut_record
 from tracer.geometry_rows import blas_rows, node_rows, shading_rows
 from tracer.threads import run_pieces
 from tracer.intersect import (INF, component, hit_box, hit_capsule, hit_frustum, hit_sphere, point_on_ray,
-                              ray_shear, shape_surface, watertight_sheared)
+                              ray_shear, shape_surface_of, watertight_sheared)
 from tracer.scene import BOX, CAPSULE, FRUSTUM, SPHERE
 from tracer.vec import HOT, JIT, normalize3
 
@@ -503,8 +503,9 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
         if ex + ey + ez < INF and err_ray < err:     # never for a NaN or infinite bound
             px, py, pz, err = rx, ry, rz, err_ray
     else:
-        px, py, pz, gx, gy, gz = shape_surface(int(inst[obj, I_KIND]), inst[obj, I_PARAMS:I_PARAMS + 4],
-                                               lox, loy, loz, ldx, ldy, ldz, t, part)
+        px, py, pz, gx, gy, gz = shape_surface_of(int(inst[obj, I_KIND]), inst[obj, I_PARAMS],
+                                                  inst[obj, I_PARAMS + 1], inst[obj, I_PARAMS + 2],
+                                                  lox, loy, loz, ldx, ldy, ldz, t, part)
         sx, sy, sz = gx, gy, gz
         smooth = False
         mat = int(inst[obj, I_MAT])

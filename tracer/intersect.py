@@ -225,29 +225,36 @@ def hit_shape(kind, params, ox, oy, oz, dx, dy, dz, tmin, tmax):
 @njit(**JIT)
 def shape_surface(kind, params, ox, oy, oz, dx, dy, dz, t, part):
     """Object-space hit point (reprojected onto the surface) and outward normal (not unit)."""
+    return shape_surface_of(kind, params[0], params[1], params[2], ox, oy, oz, dx, dy, dz, t, part)
+
+
+@njit(inline="always", **JIT)
+def shape_surface_of(kind, p0, p1, p2, ox, oy, oz, dx, dy, dz, t, part):
+    """`shape_surface` with the shape's first three params (all any kind has) as numbers: inlined into
+    `tracer.accel.surface`, which reads them by index, so a hit on a shape costs the integrator no
+    call (whose argument copies and spills cost more than the arithmetic) and no array view."""
     px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
     if kind == SPHERE:
-        r = params[0]
+        r = p0
         n = math.sqrt(px * px + py * py + pz * pz)
         if n > 0.0:
             px, py, pz = px * r / n, py * r / n, pz * r / n
         return px, py, pz, px, py, pz
     if kind == BOX:
         axis = part % 3
-        d = (dx, dy, dz)
-        sgn = -1.0 if d[axis] > 0.0 else 1.0
+        sgn = -1.0 if component(dx, dy, dz, axis) > 0.0 else 1.0
         if part >= 3:
             sgn = -sgn
         nx = sgn if axis == 0 else 0.0
         ny = sgn if axis == 1 else 0.0
         nz = sgn if axis == 2 else 0.0
-        hx, hy, hz = params[0], params[1], params[2]
+        hx, hy, hz = p0, p1, p2
         px = sgn * hx if axis == 0 else min(max(px, -hx), hx)
         py = sgn * hy if axis == 1 else min(max(py, -hy), hy)
         pz = sgn * hz if axis == 2 else min(max(pz, -hz), hz)
         return px, py, pz, nx, ny, nz
     if kind == FRUSTUM:
-        rb, rt, h = params[0], params[1], params[2]
+        rb, rt, h = p0, p1, p2
         if part == 1:
             return px, py, -h, 0.0, 0.0, -1.0
         if part == 2:
@@ -260,7 +267,7 @@ def shape_surface(kind, params, ox, oy, oz, dx, dy, dz, t, part):
             return px, py, pz, px, py, -k * rz
         return px, py, pz, 0.0, 0.0, (1.0 if k < 0.0 else -1.0)
     if kind == CAPSULE:
-        r, h = params[0], params[1]
+        r, h = p0, p1
         if part == 0:
             rho = math.sqrt(px * px + py * py)
             if rho > 0.0:
