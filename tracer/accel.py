@@ -12,7 +12,8 @@
   order (n,) int32      object ids of the TLAS leaves' ranges
   inst  (n, 32) float64 per object: world-to-object 3x4 rows [0:12], object-to-world [12:24],
                         shape params [24:28], kind [28], BLAS root node [29] (-1: analytic shape),
-                        material [30] (-1: per triangle)
+                        material [30] (-1: per triangle), shift flag [31] (1: both 3x3 parts are
+                        exactly the identity, a translation only: `to_object` skips the products)
   tri_v (T, 9) float64  triangle vertices, in BLAS leaf order
   tri_s (T, 11) float64 corner normals [0:9], smooth flag [9], material [10]
 
@@ -52,7 +53,7 @@ STACK = 64
 #: Most surfaces a shadow ray passes through before it is taken as blocked.
 MAX_SHADOW_CROSSINGS = 64
 #: Columns of `inst` and `tri_s`.
-I_INV, I_XF, I_PARAMS, I_KIND, I_ROOT, I_MAT, I_COLS = 0, 12, 24, 28, 29, 30, 32
+I_INV, I_XF, I_PARAMS, I_KIND, I_ROOT, I_MAT, I_SHIFT, I_COLS = 0, 12, 24, 28, 29, 30, 31, 32
 T_NORMALS, T_SMOOTH, T_MAT, T_COLS = 0, 9, 10, 11
 
 Geometry = namedtuple("Geometry", "nodes order inst tri_v tri_s")
@@ -100,6 +101,9 @@ def geometry_record(P) -> Geometry:
     inst[:, I_ROOT] = -1
     inst[mesh, I_ROOT] = P.proto_node_off[P.obj_ref[mesh]] + n_tl
     inst[:, I_MAT] = P.obj_material
+    eye = np.eye(3)
+    inst[:, I_SHIFT] = np.all(P.obj_inv[:, :3, :3] == eye, axis=(1, 2)) & np.all(P.obj_xform[:, :3, :3] == eye,
+                                                                                  axis=(1, 2))
     n_tri = len(P.tri_v)
     tri_s = np.empty((n_tri, T_COLS))
     run_pieces(lambda s, e: shading_rows(P.tri_n, P.tri_smooth, P.tri_mat, s, e, tri_s), n_tri)
@@ -157,6 +161,29 @@ def xform_row(m, k, c, x, y, z, w):
     return (m[k, c] * x + m[k, c + 1] * y + m[k, c + 2] * z + m[k, c + 3] * w,
             m[k, c + 4] * x + m[k, c + 5] * y + m[k, c + 6] * z + m[k, c + 7] * w,
             m[k, c + 8] * x + m[k, c + 9] * y + m[k, c + 10] * z + m[k, c + 11] * w)
+
+
+@njit(inline="always", **JIT)
+def to_object(inst, obj, ox, oy, oz, dx, dy, dz):
+    """The world ray (o, d) in object obj's space. A translation only (`I_SHIFT`) moves the origin and
+    keeps the direction: 1 x + 0 y + 0 z + c is x + c, so the same numbers but for the sign of a zero
+    (which no test of a ray reads), without 18 multiplies and 15 adds an object a ray visits."""
+    if inst[obj, I_SHIFT] > 0.0:
+        return ox + inst[obj, I_INV + 3], oy + inst[obj, I_INV + 7], oz + inst[obj, I_INV + 11], dx, dy, dz
+    lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
+    ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
+    return lox, loy, loz, ldx, ldy, ldz
+
+
+@njit(inline="always", **JIT)
+def normal_to_world(inst, obj, shift, x, y, z):
+    """An object-space normal in world space, not normalised: the inverse transpose (inv is world to
+    object), or the normal itself for a translation only (`to_object`)."""
+    if shift:
+        return x, y, z
+    return (inst[obj, 0] * x + inst[obj, 4] * y + inst[obj, 8] * z,
+            inst[obj, 1] * x + inst[obj, 5] * y + inst[obj, 9] * z,
+            inst[obj, 2] * x + inst[obj, 6] * y + inst[obj, 10] * z)
 
 
 @njit(inline="always", **JIT)
@@ -293,8 +320,7 @@ def closest_hit(G, ox, oy, oz, dx, dy, dz, tmin, tmax, stack):
             first = nodes[node, 6]
             for k in range(first, first + cnt):
                 obj = order[k]
-                lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
-                ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
+                lox, loy, loz, ldx, ldy, ldz = to_object(inst, obj, ox, oy, oz, dx, dy, dz)
                 kind = int(inst[obj, I_KIND])
                 if kind == MESH_OBJECT:
                     t, tri, b1, b2, dt = blas_closest(nodes, G.tri_v, cut_record(G), int(inst[obj, I_ROOT]), lox,
@@ -381,8 +407,7 @@ def occlusion(G, mats, ox, oy, oz, dx, dy, dz, tmax, stack):
         first = nodes[node, 6]
         for k in range(first, first + nodes[node, 7]):
             obj = order[k]
-            lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
-            ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
+            lox, loy, loz, ldx, ldy, ldz = to_object(inst, obj, ox, oy, oz, dx, dy, dz)
             kind = int(inst[obj, I_KIND])
             if kind == MESH_OBJECT:
                 r = _blas_any(nodes, G.tri_v, G.tri_s, cut_record(G), mats, int(inst[obj, I_ROOT]), lox, loy, loz,
@@ -475,8 +500,7 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
     (docs/robustness.md, "Hit points on big triangles").
     """
     inst = G.inst
-    lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
-    ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
+    lox, loy, loz, ldx, ldy, ldz = to_object(inst, obj, ox, oy, oz, dx, dy, dz)
     if int(inst[obj, I_KIND]) == MESH_OBJECT:
         v = G.tri_v
         ts = G.tri_s
@@ -510,15 +534,16 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
         smooth = False
         mat = int(inst[obj, I_MAT])
         err = world_error(inst, obj, abs(px), abs(py), abs(pz))
-    wx, wy, wz = xform_row(inst, obj, I_XF, px, py, pz, 1.0)
-    # normals to world space with the inverse transpose (inv is world -> object)
-    gx, gy, gz = normalize3(inst[obj, 0] * gx + inst[obj, 4] * gy + inst[obj, 8] * gz,
-                            inst[obj, 1] * gx + inst[obj, 5] * gy + inst[obj, 9] * gz,
-                            inst[obj, 2] * gx + inst[obj, 6] * gy + inst[obj, 10] * gz)
+    shift = inst[obj, I_SHIFT] > 0.0
+    if shift:
+        wx, wy, wz = px + inst[obj, I_XF + 3], py + inst[obj, I_XF + 7], pz + inst[obj, I_XF + 11]
+    else:
+        wx, wy, wz = xform_row(inst, obj, I_XF, px, py, pz, 1.0)
+    gx, gy, gz = normal_to_world(inst, obj, shift, gx, gy, gz)
+    gx, gy, gz = normalize3(gx, gy, gz)
     if smooth:
-        sx, sy, sz = normalize3(inst[obj, 0] * sx + inst[obj, 4] * sy + inst[obj, 8] * sz,
-                                inst[obj, 1] * sx + inst[obj, 5] * sy + inst[obj, 9] * sz,
-                                inst[obj, 2] * sx + inst[obj, 6] * sy + inst[obj, 10] * sz)
+        sx, sy, sz = normal_to_world(inst, obj, shift, sx, sy, sz)
+        sx, sy, sz = normalize3(sx, sy, sz)
         if sx == 0.0 and sy == 0.0 and sz == 0.0:
             sx, sy, sz = gx, gy, gz
     else:       # a flat normal is the geometric one: the same arithmetic on the same numbers, done once

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from tracer import bvh
-from tracer.accel import geometry_record, near_columns, node_entry, outward_float32
+from tracer.accel import I_SHIFT, geometry_record, near_columns, node_entry, outward_float32
+from tracer.accel import closest_hits as accel_closest_hits
+from tracer.accel import surface as accel_surface
 from tracer.builder import SceneBuilder, look_at_camera, rotate, scale, translate
 from tracer.intersect import INF, hit_shape, hit_triangle, ray_shear
 from tracer.pack import MESH_OBJECT, pack
@@ -180,3 +182,47 @@ def test_branchless_node_entry_is_the_slab_test_bit_for_bit():
             assert got == want or (np.isinf(got) and np.isinf(want)), (o, d, tmax, got, want)
             cases += want < INF
     assert cases > 1000
+
+
+def test_a_translation_only_object_skips_its_transform_with_the_same_numbers():
+    """`accel.to_object` and `surface` take a translated object's ray and hit without the 3x3
+    products: the flag is set exactly where both linear parts are the identity, and hits and
+    surfaces are the same numbers as through the full transform (== also equates -0 and +0, the
+    only difference 1 x + 0 y + 0 z + c and x + c can have)."""
+    rng = np.random.default_rng(7)
+    b = SceneBuilder()
+    b.material("m")
+    shifted = []
+    for k in range(24):
+        c = rng.uniform(-5, 5, 3)
+        moved = k % 2 == 0
+        x = translate(c) if moved else translate(c) @ rotate(rng.normal(size=3), rng.uniform(1, 359))
+        if k % 4 < 2:
+            b.sphere(radius=rng.uniform(0.3, 0.9), xform=x)
+        else:
+            b.box(rng.uniform(0.2, 0.8, 3), x)
+        shifted.append(moved)
+    proto = b.prototype(rng.uniform(-1, 1, (12, 3)), np.arange(12).reshape(4, 3))
+    b.instance(proto, translate((0.5, -0.25, 2.0)))
+    b.instance(proto, translate((1.0, 2.0, -1.0)) @ scale((1.0, 1.0, 2.0)))
+    shifted += [True, False]
+    P = pack(b.build(look_at_camera((0, 0, 12), (0, 0, 0))))
+    G = geometry_record(P)
+    assert (G.inst[:, I_SHIFT] > 0).tolist() == shifted
+    full = G._replace(inst=G.inst.copy())
+    full.inst[:, I_SHIFT] = 0.0
+    o = rng.uniform(-9, 9, (2000, 3))
+    d = rng.uniform(-4, 4, (2000, 3)) - o
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    d[::7, 0] = 0.0                      # axis-parallel components, where a zero's sign could differ
+    d[::11, 1] = -0.0
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    fast = accel_closest_hits(G, o, d, 0.0, INF)
+    slow = accel_closest_hits(full, o, d, 0.0, INF)
+    for a, b_ in zip(fast, slow):
+        assert np.array_equal(a, b_)
+    hit = np.flatnonzero(fast[1] >= 0)
+    assert len(hit) > 400 and np.isin(fast[1][hit], np.flatnonzero(shifted)).sum() > 200
+    for i in hit[:300]:
+        args = (int(fast[1][i]), int(fast[2][i]), fast[3][i], fast[4][i], *o[i], *d[i], fast[0][i], fast[5][i])
+        assert accel_surface(G, *args) == accel_surface(full, *args)
