@@ -101,12 +101,11 @@ def trace_samples(G, mats, lights, cam_rays, n, max_depth, st, counters, shadows
         for q in range(nmed):    # entries past nmed are never read (`tracer.raystack.push`)
             scratch[S_MEDIA, q] = cm.media[ms, q]
             scratch[S_MIOR, q] = cm.mior[ms, q]
-        if spectral is not None and spectral.on:
-            for q in range(MAX_MEDIA):
-                scratch[S_MDISP, q] = spectral.obj_disp[int(cm.media[ms, q])] if q < nmed else 1.0
         disp = -1                # the scratch row of the rays' dispersions: -1 without dispersion
         if spectral is not None and spectral.on:
             disp = S_MDISP
+            for q in range(MAX_MEDIA):
+                scratch[S_MDISP, q] = spectral.obj_disp[int(cm.media[ms, q])] if q < nmed else 1.0
         sp = push(rays, 0, ox, oy, oz, dx, dy, dz, 1.0, 1.0, 1.0, 0, scratch, S_MEDIA, nmed, -4 + KIND_CAMERA, -1,
                   disp, counters)
         if sp > 0:
