@@ -13,7 +13,7 @@
   inst  (n, 32) float64 per object: world-to-object 3x4 rows [0:12], object-to-world [12:24],
                         shape params [24:28], kind [28], BLAS root node [29] (-1: analytic shape),
                         material [30] (-1: per triangle), shift flag [31] (1: both 3x3 parts are
-                        exactly the identity, a translation only: `to_object` skips the products)
+                        exactly the identity, a translation only: `moved_point` skips the products)
   tri_v (T, 9) float64  triangle vertices, in BLAS leaf order
   tri_s (T, 11) float64 corner normals [0:9], smooth flag [9], material [10]
 
@@ -164,13 +164,24 @@ def xform_row(m, k, c, x, y, z, w):
 
 
 @njit(inline="always", **JIT)
+def moved_point(inst, obj, c, shift, x, y, z):
+    """The point (x, y, z) through object obj's 3x4 matrix at columns [c, c + 12) of inst (I_INV: world
+    to object, I_XF: back). For a translation only (`shift`, the object's `I_SHIFT` flag) that is its
+    last column added: 1 x + 0 y + 0 z + c is x + c, the same number but for the sign of a zero (which
+    no test of a ray reads), without the 9 multiplies and 6 adds."""
+    if shift:
+        return x + inst[obj, c + 3], y + inst[obj, c + 7], z + inst[obj, c + 11]
+    return xform_row(inst, obj, c, x, y, z, 1.0)
+
+
+@njit(inline="always", **JIT)
 def to_object(inst, obj, ox, oy, oz, dx, dy, dz):
-    """The world ray (o, d) in object obj's space. A translation only (`I_SHIFT`) moves the origin and
-    keeps the direction: 1 x + 0 y + 0 z + c is x + c, so the same numbers but for the sign of a zero
-    (which no test of a ray reads), without 18 multiplies and 15 adds an object a ray visits."""
-    if inst[obj, I_SHIFT] > 0.0:
-        return ox + inst[obj, I_INV + 3], oy + inst[obj, I_INV + 7], oz + inst[obj, I_INV + 11], dx, dy, dz
-    lox, loy, loz = xform_row(inst, obj, I_INV, ox, oy, oz, 1.0)
+    """The world ray (o, d) in object obj's space; a translation only (`I_SHIFT`) keeps the direction
+    (`moved_point`): 18 multiplies and 15 adds fewer an object a ray visits."""
+    shift = inst[obj, I_SHIFT] > 0.0
+    lox, loy, loz = moved_point(inst, obj, I_INV, shift, ox, oy, oz)
+    if shift:
+        return lox, loy, loz, dx, dy, dz
     ldx, ldy, ldz = xform_row(inst, obj, I_INV, dx, dy, dz, 0.0)
     return lox, loy, loz, ldx, ldy, ldz
 
@@ -178,7 +189,7 @@ def to_object(inst, obj, ox, oy, oz, dx, dy, dz):
 @njit(inline="always", **JIT)
 def normal_to_world(inst, obj, shift, x, y, z):
     """An object-space normal in world space, not normalised: the inverse transpose (inv is world to
-    object), or the normal itself for a translation only (`to_object`)."""
+    object), or the normal itself for a translation only (`moved_point`)."""
     if shift:
         return x, y, z
     return (inst[obj, 0] * x + inst[obj, 4] * y + inst[obj, 8] * z,
@@ -535,10 +546,7 @@ def surface(G, obj, part, b1, b2, ox, oy, oz, dx, dy, dz, t, dt):
         mat = int(inst[obj, I_MAT])
         err = world_error(inst, obj, abs(px), abs(py), abs(pz))
     shift = inst[obj, I_SHIFT] > 0.0
-    if shift:
-        wx, wy, wz = px + inst[obj, I_XF + 3], py + inst[obj, I_XF + 7], pz + inst[obj, I_XF + 11]
-    else:
-        wx, wy, wz = xform_row(inst, obj, I_XF, px, py, pz, 1.0)
+    wx, wy, wz = moved_point(inst, obj, I_XF, shift, px, py, pz)
     gx, gy, gz = normal_to_world(inst, obj, shift, gx, gy, gz)
     gx, gy, gz = normalize3(gx, gy, gz)
     if smooth:

@@ -33,7 +33,8 @@ def blinn(nx, ny, nz, hx, hy, hz, n_exp):
     (and where h is too short to normalise, as `normalize3` makes it the zero vector).
 
     Evaluated as 2^(n/2 log2((N.h)^2 / h.h)): no square root and one division instead of h's
-    normalisation and a pow, 40 % less time, within n ulps of pow's (N.H)^n (tests/tracer/test_shade.py)."""
+    normalisation and a pow, 40 % less time, within 4 n ulps of the exact (N.H)^n
+    (tests/tracer/test_shade.py)."""
     nh = nx * hx + ny * hy + nz * hz
     if nh <= 0.0:
         return 0.0
